@@ -4,9 +4,11 @@ from .controllers import PDController, controllers_of
 from .eigen import modal_analysis, solve_modes
 from .errors import (
     AccuracyWarning,
+    ClosedLoopWarning,
     ExumodalError,
     InputTypeError,
     ModelError,
+    NonEquilibriumWarning,
     OutputPathError,
     ParameterError,
     RerunDisabledWarning,
@@ -19,12 +21,14 @@ from .transient import TimeHistory, simulate
 
 __all__ = [
     "AccuracyWarning",
+    "ClosedLoopWarning",
     "CoordinateLabel",
     "ExumodalError",
     "InputTypeError",
     "LinearizedSystem",
     "ModalResult",
     "ModelError",
+    "NonEquilibriumWarning",
     "OutputPathError",
     "PDController",
     "ParameterError",

@@ -6,6 +6,15 @@ singular (its infinite eigenvalues are dropped) and M, D, K need not be
 symmetric. Before that the problem is scaled as proposed by Fan, Lin and
 Van Dooren (SIAM J. Matrix Anal. Appl. 26(1), 2004), lambda = gamma mu, which
 keeps the backward error of badly scaled systems near round-off.
+
+Every eigenvalue is judged by its own accuracy, not by a global threshold
+(Tisseur, "Backward error and condition of polynomial eigenvalue problems",
+Linear Algebra Appl. 309, 2000): its backward error eta and its condition
+number kappa from the left and right eigenvectors y, x give the first-order
+error bound |d lambda| <= kappa eta. A mode is zero (rigid) when
+lambda = 0 lies within that bound; it grows only when Re lambda exceeds its
+bound, and it is real when Im lambda is within it. A defective zero (a free
+body's double root) has an unbounded condition number and is zero.
 """
 
 import warnings
@@ -20,18 +29,14 @@ from .results import ModalResult
 
 # |mu| above this (in the scaled problem, where finite eigenvalues are O(1)) is infinite
 _INFINITE = 1e10
-# |Im lambda| <= this * |lambda| is a real eigenvalue: a defective (critically damped)
-# double root splits into a pair of relative size sqrt(eps) ~ 1e-8
-_REAL = 1e-6
-# |lambda| <= this * (the system's frequency scale) is a rigid-body mode (lambda = 0);
-# a defective double zero splits by about sqrt(eps) ~ 1e-8
-_RIGID = 1e-6
-# Re lambda > this * |lambda| (zeta < -1.5e-8) is a growing mode; below, undamped within round-off
-_GROWING = np.sqrt(np.finfo(float).eps)
 # eigenvalues closer than this (relative) are repeated: their shapes are made M-orthogonal
 _REPEATED = 1e-8
 # a mode with a larger backward error is reported with an AccuracyWarning
 _RELIABLE = 1e-8
+_EPS = np.finfo(float).eps
+# the first-order error bound kappa * eta, widened by this factor: a split defective double root
+# (critical damping, a free body) lies at about its own bound, and must fall inside it
+_BOUND_SAFETY = 10.0
 
 
 def constraint_basis(jacobian):
@@ -65,23 +70,37 @@ def _check_pencil(pencil, labels):
 
 
 class _Pencil:
-    """M, D, K of one quadratic eigenproblem with their 2-norms, for backward errors."""
+    """M, D, K of one quadratic eigenproblem with their 2-norms, for backward errors and condition numbers."""
 
     def __init__(self, M, D, K):
         self.M, self.D, self.K = M, D, K
         self.norms = [scipy.linalg.norm(A, 2) for A in (M, D, K)]
 
-    def backward_errors(self, eigenvalues, vectors):
-        residual = eigenvalues**2 * (self.M @ vectors) + eigenvalues * (self.D @ vectors) + self.K @ vectors
+    def _weight(self, eigenvalues):
         magnitude = np.abs(eigenvalues)
-        scale = (magnitude**2 * self.norms[0] + magnitude * self.norms[1] + self.norms[2]) * np.linalg.norm(vectors, axis=0)
+        return magnitude**2 * self.norms[0] + magnitude * self.norms[1] + self.norms[2]
+
+    def backward_errors(self, eigenvalues, vectors):
+        """||P(lambda) x|| / ((|lambda|^2 ||M|| + |lambda| ||D|| + ||K||) ||x||) per column."""
+        residual = eigenvalues**2 * (self.M @ vectors) + eigenvalues * (self.D @ vectors) + self.K @ vectors
+        scale = self._weight(eigenvalues) * np.linalg.norm(vectors, axis=0)
         residual = np.linalg.norm(residual, axis=0)
-        # lambda = 0 with K = 0 (a free body): P(0) phi = 0 exactly
+        # lambda = 0 with K = 0 (a free body): P(0) x = 0 exactly
         return np.divide(residual, scale, out=np.zeros_like(residual), where=scale > 0)
+
+    def absolute_conditions(self, eigenvalues, right, left):
+        """(|lambda|^2 ||M|| + |lambda| ||D|| + ||K||) ||y|| ||x|| / |y^H P'(lambda) x|: |d lambda| per unit backward error.
+
+        Infinite where y^H P'(lambda) x vanishes: a defective eigenvalue (a Jordan block).
+        """
+        derivative = 2.0 * eigenvalues * (self.M @ right) + self.D @ right
+        denominator = np.abs(np.sum(left.conj() * derivative, axis=0))
+        numerator = self._weight(eigenvalues) * np.linalg.norm(right, axis=0) * np.linalg.norm(left, axis=0)
+        return np.divide(numerator, denominator, out=np.full_like(numerator, np.inf), where=denominator > 0)
 
 
 def _quadratic_eigenpairs(pencil):
-    """All finite eigenpairs of the quadratic eigenproblem, and the system's frequency scale [rad/s]."""
+    """All finite eigenvalues of the quadratic eigenproblem with their right and left eigenvectors."""
     M, D, K = pencil.M, pencil.D, pencil.K
     n = M.shape[0]
     norm_M, norm_D, norm_K = (np.linalg.norm(A, "fro") for A in (M, D, K))
@@ -90,18 +109,17 @@ def _quadratic_eigenpairs(pencil):
     identity, zero = np.eye(n), np.zeros((n, n))
     A = np.block([[zero, identity], [-delta * K, -gamma * delta * D]])
     B = np.block([[identity, zero], [zero, gamma**2 * delta * M]])
-    (alpha, beta), vectors = scipy.linalg.eig(A, B, homogeneous_eigvals=True)
+    (alpha, beta), left, right = scipy.linalg.eig(A, B, left=True, right=True, homogeneous_eigvals=True)
     finite = np.abs(alpha) <= _INFINITE * np.abs(beta)
     mu = alpha[finite] / beta[finite]
-    vectors = vectors[:, finite]
+    right, left = right[:, finite], left[:, finite]
     eigenvalues = gamma * mu
     # z = [x; mu x]: of the two blocks, take the one that gives the smaller backward error
-    top = vectors[:n]
-    bottom = np.where(mu != 0, vectors[n:] / np.where(mu != 0, mu, 1.0), top)
+    top = right[:n]
+    bottom = np.where(mu != 0, right[n:] / np.where(mu != 0, mu, 1.0), top)
     use_bottom = pencil.backward_errors(eigenvalues, bottom) < pencil.backward_errors(eigenvalues, top)
-    shapes = np.where(use_bottom, bottom, top)
-    frequency_scale = (np.sqrt(norm_K / norm_M) + norm_D / norm_M) if norm_M > 0 else norm_K / max(norm_D, np.finfo(float).tiny)
-    return eigenvalues, shapes, frequency_scale
+    # the left eigenvector w of the companion pencil has y = w[n:] with y^H P(lambda) = 0
+    return eigenvalues, np.where(use_bottom, bottom, top), left[n:]
 
 
 def _normalized(shapes):
@@ -140,6 +158,29 @@ def _orthogonalize_repeated(eigenvalues, kinds, shapes, M):
     return shapes
 
 
+def _classified(pencil, eigenvalues, right, left):
+    """Eigenvalues with proven zeros set to 0 and proven real ones made real, their kinds, bounds and conditions.
+
+    Each computed eigenvalue's error bound is its condition number times its
+    backward error (widened by :data:`_BOUND_SAFETY`):
+    it is zero (rigid) when 0 is within the bound, real when its imaginary part
+    is, and growing only when its real part exceeds it. Returns one entry per
+    reported mode (one per conjugate pair, every real eigenvalue).
+    """
+    conditions = pencil.absolute_conditions(eigenvalues, right, left)
+    errors = pencil.backward_errors(eigenvalues, right)
+    with np.errstate(invalid="ignore"):  # inf * 0 where a defective eigenvalue is computed exactly
+        bounds = np.nan_to_num(_BOUND_SAFETY * conditions * np.maximum(errors, _EPS), nan=np.inf)
+    zero = (eigenvalues == 0) | ((np.abs(eigenvalues.real) <= bounds) & (np.abs(eigenvalues.imag) <= bounds))
+    real = zero | (np.abs(eigenvalues.imag) <= bounds)
+    keep = real | (eigenvalues.imag > 0)
+    values = np.where(zero, 0.0, np.where(real, eigenvalues.real + 0j, eigenvalues))
+    kinds = np.where(
+        zero, "rigid", np.where(values.real > bounds, "unstable", np.where(real, "overdamped", "oscillatory"))
+    )
+    return values[keep], right[:, keep], kinds[keep], bounds[keep], conditions[keep]
+
+
 def solve_modes(lin, n_modes=None):
     """Solve the damped eigenproblem (lambda^2 M + lambda D + K) phi = 0 of a linearized system.
 
@@ -156,7 +197,8 @@ def solve_modes(lin, n_modes=None):
     Returns
     -------
     ModalResult
-        The modes, sorted by natural frequency.
+        The modes, sorted by natural frequency, with per-mode backward
+        errors, condition numbers and error bounds.
 
     Raises
     ------
@@ -179,31 +221,17 @@ def solve_modes(lin, n_modes=None):
         raise ModelError("solve_modes: the constraints leave no degree of freedom")
     pencil = _Pencil(*(basis.T @ A @ basis for A in (lin.M, lin.D, lin.K)))
     _check_pencil(pencil, lin.labels if lin.constraint_jacobian.shape[0] == 0 else None)
-    eigenvalues, shapes, frequency_scale = _quadratic_eigenpairs(pencil)
+    eigenvalues, shapes, kinds, bounds, conditions = _classified(pencil, *_quadratic_eigenpairs(pencil))
 
-    size = np.abs(eigenvalues)
-    # a rigid-body double zero splits by round-off into +-eps or +-i eps: count both either way
-    real = (np.abs(eigenvalues.imag) <= _REAL * size) | (size <= _RIGID * frequency_scale)
-    keep = real | (eigenvalues.imag > 0)
-    eigenvalues = np.where(real, eigenvalues.real + 0j, eigenvalues)[keep]
-    shapes, size = shapes[:, keep], size[keep]
-    order = np.lexsort((eigenvalues.real, size))
-    eigenvalues, shapes, size = eigenvalues[order], shapes[:, order], size[order]
+    order = np.lexsort((eigenvalues.real, np.abs(eigenvalues)))
     if n_modes is not None:
         if n_modes > len(eigenvalues):
             raise ParameterError(f"solve_modes: n_modes={n_modes} exceeds the {len(eigenvalues)} modes of this system")
-        eigenvalues, shapes, size = eigenvalues[:n_modes], shapes[:, :n_modes], size[:n_modes]
-
-    kinds = tuple(
-        "rigid" if magnitude <= _RIGID * frequency_scale
-        else "unstable" if value.real > _GROWING * magnitude
-        else "overdamped" if value.imag == 0
-        else "oscillatory"
-        for value, magnitude in zip(eigenvalues, size)
-    )
+        order = order[:n_modes]
+    eigenvalues, shapes, kinds, bounds, conditions = eigenvalues[order], shapes[:, order], tuple(str(kind) for kind in kinds[order]), bounds[order], conditions[order]
     shapes = _orthogonalize_repeated(eigenvalues, kinds, shapes, pencil.M)
     errors = pencil.backward_errors(eigenvalues, shapes)
-    shapes = _normalized(basis @ shapes)
+    shapes = _normalized(lin.to_model @ (basis @ shapes))
     unreliable = np.flatnonzero(errors > _RELIABLE)
     if unreliable.size:
         warnings.warn(
@@ -211,7 +239,18 @@ def solve_modes(lin, n_modes=None):
             AccuracyWarning,
             stacklevel=2,
         )
-    return ModalResult(eigenvalues=eigenvalues, shapes=shapes, backward_errors=errors, kinds=kinds, labels=lin.labels)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        relative_conditions = np.where(eigenvalues != 0, conditions / np.abs(eigenvalues), np.inf)
+    return ModalResult(
+        eigenvalues=eigenvalues,
+        shapes=shapes,
+        backward_errors=errors,
+        kinds=kinds,
+        labels=lin.model_labels,
+        condition_numbers=relative_conditions,
+        error_bounds=bounds,
+        is_equilibrium=lin.is_equilibrium,
+    )
 
 
 def modal_analysis(mbs, n_modes=None, **linearize_kwargs):

@@ -39,5 +39,13 @@ class AccuracyWarning(UserWarning):
     """A result was computed but is less accurate than exumodal promises."""
 
 
+class NonEquilibriumWarning(UserWarning):
+    """A linearization about a state that is not an equilibrium: its frozen modes depend on the coordinates."""
+
+
+class ClosedLoopWarning(UserWarning):
+    """Part of a controller's feedback is not in the linearization (a load user function Exudyn cannot see into)."""
+
+
 class RerunDisabledWarning(UserWarning):
     """A Rerun file was asked for while ``RERUN=off`` disables writing it."""

@@ -56,12 +56,28 @@ class ModalResult(Frequencies):
         per mode (2-norms): the relative change of M, D, K for which the mode
         is exact. Near 1e-16 is round-off; above 1e-8 the mode is unreliable.
     kinds : tuple of str
-        Per mode: ``'rigid'`` (lambda = 0 within round-off: a free body, a
-        mechanism), ``'unstable'`` (Re lambda > 0: the response grows),
-        ``'overdamped'`` (real negative lambda; a critically damped coordinate
-        gives a repeated one), ``'oscillatory'`` (complex lambda, Re lambda <= 0).
+        Per mode: ``'rigid'`` (lambda = 0 within its error bound: a free body,
+        a mechanism), ``'unstable'`` (Re lambda above its error bound: the
+        response grows), ``'overdamped'`` (real negative lambda; a critically
+        damped coordinate gives a repeated one), ``'oscillatory'`` (complex
+        lambda, Re lambda not provably > 0).
     labels : tuple of CoordinateLabel
         The coordinate of each row of ``shapes``.
+    condition_numbers : numpy.ndarray
+        Per mode, the relative condition number of the computed eigenvalue,
+        (|lambda|^2 ||M|| + |lambda| ||D|| + ||K||) ||y|| ||x|| / (|lambda| |y^H P'(lambda) x|)
+        from its left and right eigenvectors y, x (Tisseur 2000): how much a
+        relative change of M, D, K moves lambda, relatively; infinite for
+        lambda = 0 and for a defective eigenvalue.
+    error_bounds : numpy.ndarray
+        Per mode, the first-order bound [1/s] on the error of the computed
+        eigenvalue (before a provably zero one was set to 0): its absolute
+        condition number times its backward error, widened tenfold; infinite
+        for a defective one. A mode is rigid when 0 is within
+        it and unstable when Re lambda exceeds it.
+    is_equilibrium : bool
+        Whether the operating point was an equilibrium; if not, the (frozen)
+        modes depend on the coordinates of the linearization.
     """
 
     eigenvalues: np.ndarray
@@ -69,6 +85,14 @@ class ModalResult(Frequencies):
     backward_errors: np.ndarray
     kinds: tuple
     labels: tuple
+    condition_numbers: np.ndarray = None
+    error_bounds: np.ndarray = None
+    is_equilibrium: bool = True
+
+    def __post_init__(self):
+        for name in ("condition_numbers", "error_bounds"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(len(self.eigenvalues), np.nan))
 
     @property
     def damping_ratios(self):
@@ -87,9 +111,14 @@ class ModalResult(Frequencies):
         """Return the modes as a text table (one row per mode).
 
         Columns: mode number, kind, natural frequency f_n and damped frequency
-        f_d [Hz], damping ratio zeta, Re and Im of lambda, backward error.
+        f_d [Hz], damping ratio zeta, Re and Im of lambda, backward error,
+        condition number and error bound of lambda; then the verdict on
+        stability and, away from an equilibrium, that the modes are frozen.
         """
-        header = f"{'mode':>4}  {'kind':<11}  {'f_n [Hz]':>12}  {'f_d [Hz]':>12}  {'zeta':>9}  {'Re lambda':>12}  {'Im lambda':>12}  {'backward err':>12}"
+        header = (
+            f"{'mode':>4}  {'kind':<11}  {'f_n [Hz]':>12}  {'f_d [Hz]':>12}  {'zeta':>9}  {'Re lambda':>12}  "
+            f"{'Im lambda':>12}  {'backward err':>12}  {'condition':>9}  {'error bound':>11}"
+        )
         rows = [header, "-" * len(header)]
         columns = zip(
             self.kinds,
@@ -98,11 +127,15 @@ class ModalResult(Frequencies):
             self.damping_ratios,
             self.eigenvalues,
             self.backward_errors,
+            self.condition_numbers,
+            self.error_bounds,
         )
-        for number, (kind, f_n, f_d, zeta, value, error) in enumerate(columns, start=1):
+        for number, (kind, f_n, f_d, zeta, value, error, condition, bound) in enumerate(columns, start=1):
             rows.append(
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
-                f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}"
+                f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"
             )
         rows.append("stable" if self.is_stable else "UNSTABLE: at least one mode grows (Re lambda > 0)")
+        if not self.is_equilibrium:
+            rows.append("operating point NOT an equilibrium: frozen modes, which depend on the coordinates (see linearize)")
         return "\n".join(rows)

@@ -88,8 +88,9 @@ def _row(scenario, stream):
     container = exu.SystemContainer()
     mbs = container.AddSystem()
     one_dof.build(mbs, **scenario.parameters())
-    classical = modal_analysis(mbs, include_controllers=False)
-    run = verify(mbs, TRANSIENT_DURATION, one_dof.PAPER_STEP, recording=stream, entity=entity(scenario))
+    # about the static equilibrium under F, around which the transient oscillates
+    classical = modal_analysis(mbs, include_controllers=False, at="static")
+    run = verify(mbs, TRANSIENT_DURATION, one_dof.PAPER_STEP, recording=stream, entity=entity(scenario), at="static")
     modal, transient = run.modal, run.comparisons[0].identified
     f_modal, zeta_modal = float(modal.damped_frequencies_hz[0]), float(modal.damping_ratios[0])
     f_transient = 1.0 / run.period

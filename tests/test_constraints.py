@@ -165,11 +165,14 @@ def test_bad_operating_point(mbs, at, error, message):
 
 
 def test_modes_along_a_large_swing(mbs):
-    """modal_at: a pendulum released from theta0 = 60 degrees, linearized at chosen times of its swing.
+    """modal_at: a pendulum in Cartesian coordinates released from theta0 = 60 degrees, linearized along its swing.
 
-    The instantaneous transverse stiffness is the rod force over L: at the turning point (v = 0) the rod
-    carries m g cos(theta0), at the bottom m g + m v^2 / L with v^2 = 2 g L (1 - cos theta0), so
-    omega^2 = g cos(theta0) / L there and g (3 - 2 cos theta0) / L here. The swing's period is
+    Away from an equilibrium the frozen modes are those of the equations in the independent coordinate,
+    which the pivoted constraint Jacobian picks: x where the rod is nearer vertical, y where it is nearer
+    horizontal. For x = L sin(theta) the pendulum's own equation theta'' = -(g / L) sin(theta) gives
+    x'' = -g (x / L) sqrt(1 - x^2 / L^2) - (x / L) x'^2 / (1 - x^2 / L^2), so at the bottom (x = 0, speed v,
+    v^2 = 2 g L (1 - cos theta0)) omega^2 = g / L + v^2 / L^2 = g (3 - 2 cos theta0) / L; for y = -L cos(theta)
+    at rest y'' = -g sin^2(theta), so at the turning point omega^2 = 2 g cos(theta0) / L. The swing's period is
     T = 4 sqrt(L / g) K(sin^2(theta0 / 2)) (complete elliptic integral of the first kind).
     """
     from scipy.special import ellipk
@@ -183,14 +186,38 @@ def test_modes_along_a_large_swing(mbs):
     period = 4 * math.sqrt(length / G) * ellipk(math.sin(theta0 / 2) ** 2)
     step = 1e-4
     times = [round(t / step) * step for t in (period / 4, period / 2)]
-    history = exumodal.simulate(mbs, 0.6 * period // step * step, step=step, modal_at=times)
+    with pytest.warns(exumodal.NonEquilibriumWarning, match="independent coordinates node0/q[01]"):
+        history = exumodal.simulate(mbs, 0.6 * period // step * step, step=step, modal_at=times)
     (bottom_time, bottom), (turn_time, turn) = history.modes
     assert (bottom_time, turn_time) == pytest.approx(times)
+    assert not bottom.is_equilibrium and not turn.is_equilibrium
     # the recorded state is the integrator's (period error ~ (omega h)^2), the nearest step h/2 off: 1e-6
     assert_allclose(bottom.natural_frequencies, [math.sqrt(G * (3 - 2 * math.cos(theta0)) / length)], rtol=1e-6)
-    assert_allclose(turn.natural_frequencies, [math.sqrt(G * math.cos(theta0) / length)], rtol=1e-6)
-    initial = exumodal.modal_analysis(mbs)  # the initial state is a turning point too
+    assert_allclose(turn.natural_frequencies, [math.sqrt(2 * G * math.cos(theta0) / length)], rtol=1e-6)
+    with pytest.warns(exumodal.NonEquilibriumWarning, match="independent coordinates node0/q1"):
+        initial = exumodal.modal_analysis(mbs)  # the initial state is a turning point too
     assert_allclose(initial.natural_frequencies, turn.natural_frequencies, rtol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "independent, expected",
+    [
+        # x'' = -(g / L) s sqrt(1 - s^2) at rest, s = x / L: d/dx = -(g / L) cos(2 theta) / cos(theta), +g / L at 60 degrees
+        ("node0/q0", [-math.sqrt(G), math.sqrt(G)]),
+        ("node0/q1", [math.sqrt(2 * G * 0.5) * 1j]),
+    ],
+    ids=["x", "y"],
+)
+def test_turning_point_in_either_coordinate(mbs, independent, expected):
+    """The same state (at rest at 60 degrees, L = 1) in x and in y: the frozen modes differ, as they must."""
+    marker = add_mass_point(mbs, (0.0, -1.0), 1.0)
+    mbs.AddObject(ObjectConnectorDistance(markerNumbers=[ground_marker(mbs), marker], distance=1.0))
+    state = ([math.sin(math.radians(60.0)), 1.0 - math.cos(math.radians(60.0))], [0.0, 0.0])
+    with pytest.warns(exumodal.NonEquilibriumWarning, match=f"independent coordinates {independent}$"):
+        lin = exumodal.linearize(mbs, at=state, independent=[independent])
+    assert [str(label) for label in lin.labels] == [independent]
+    result = exumodal.solve_modes(lin)
+    assert_allclose(np.sort_complex(result.eigenvalues), expected, rtol=1e-8)
 
 
 def test_velocity_level_constraint_is_refused(mbs):

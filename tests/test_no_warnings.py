@@ -29,5 +29,7 @@ def test_modal_and_transient_calls_without_warnings(mbs):
     from exumodal.models import chain
 
     chain.build(mbs, n=4, controllers=[dict(sensor=0, actuator=3, kp=30.0, kd=1.0)])
-    assert exumodal_warnings(lambda: exumodal.simulate(mbs, 1.0, modal_at=[0.5])) == []
+    # the state half a second into the transient is not an equilibrium: that, and only that, is said
+    caught = exumodal_warnings(lambda: exumodal.simulate(mbs, 1.0, modal_at=[0.5]))
+    assert len(caught) == 1 and "NonEquilibriumWarning: linearize: the operating point is not an equilibrium" in caught[0]
     assert exumodal_warnings(lambda: exumodal.modal_analysis(mbs, at="static")) == []

@@ -259,8 +259,9 @@ def test_negative_gain_is_unstable(mbs):
     handles = build(mbs, mast_stiffness=1e12, azimuth_kp=-1e3, azimuth_kd=0.0, elevation_reference=0.5)
     result = exumodal.modal_analysis(mbs)
     assert not result.is_stable
-    mode = mode_of(result, handles.label("azimuth"))
-    assert result.kinds[mode] == "unstable"
+    (mode,) = [i for i, kind in enumerate(result.kinds) if kind == "unstable"]
+    shape = result.shapes[:, mode]
+    assert abs(shape[list(result.labels).index(handles.label("azimuth"))]) >= 0.99 * np.linalg.norm(shape)  # the azimuth swings
     assert_allclose(result.eigenvalues[mode], math.sqrt(1e3 / azimuth_inertia(0.5)), rtol=1e-6)
 
 

@@ -1,0 +1,142 @@
+"""Linearization of an Exudyn system, controllers and state-dependent loads included.
+
+Exudyn's ``mbs.ComputeLinearizedSystem()`` returns the mechanics only: a load
+whose value depends on the state (a feedback controller written as a load
+user function) is left out. Here the Jacobians come from Exudyn's static
+solver with ``computeLoadsJacobian=2``, which differentiates every load by
+the coordinates of its marker and those declared with
+``mbs.systemData.AddODE2LoadDependencies``, and exumodal's own controllers
+are Exudyn objects, so they are in the Jacobian anyway.
+
+Modules: :mod:`.system` (the value object), :mod:`.assembly` (Exudyn
+plumbing), :mod:`.operating_point` (states, consistent accelerations,
+equilibria), :mod:`.rotations` and :mod:`.charts` (independent coordinates).
+"""
+
+import warnings
+
+from ..errors import NonEquilibriumWarning
+from .assembly import ExudynModel, assemble, coordinate_labels, global_index
+from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
+from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state
+from .system import CoordinateLabel, LinearizedSystem
+
+__all__ = ["CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
+
+
+def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None):
+    """Linearize an Exudyn system about an operating point.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system; it is assembled first if it is not.
+    include_controllers : bool, optional
+        True (default): the closed loop, with exumodal's controllers and the
+        state dependence of every load (a load user function is
+        differentiated by the coordinates of its marker and those declared
+        with ``mbs.systemData.AddODE2LoadDependencies``). False: the classical
+        mechanics-only analysis: exumodal's controllers and the state
+        dependence of load user functions are left out, while passive loads
+        (gravity, follower forces) keep their stiffness.
+    at : str or tuple, optional
+        The operating point: ``"initial"`` (default) the system's initial
+        state; ``"static"`` the static equilibrium under the model's loads
+        (Exudyn's static solver); or ``(coordinates, velocities)`` /
+        ``(coordinates, velocities, time)`` in Exudyn's global ODE2 order.
+    independent : sequence, optional
+        Write the equations in these independent coordinates (coordinate
+        partitioning): global ODE2 indices, :class:`CoordinateLabel` or their
+        strings such as ``"node1/q2"``; a 3-D rotation is named by its
+        body-frame increments ``"node3/rx"``, ``"ry"``, ``"rz"``. Default:
+        chosen by a pivoted factorization of the constraint Jacobian where the
+        choice matters (see Notes).
+    static_settings : exudyn.SimulationSettings, optional
+        Settings of Exudyn's static solver for ``at="static"`` (copied), e.g.
+        load steps or Newton tolerances. Default: Exudyn's defaults with a
+        Jacobian-only stabilizer; the solver is run again from its result
+        while the unbalanced force is above round-off of the model's scale.
+
+    Returns
+    -------
+    LinearizedSystem
+        ``M``, ``D``, ``K`` with their coordinates (``labels``), the map of
+        those to the model's coordinates (``to_model``), the operating point
+        (``coordinates``, ``velocities``, ``accelerations``, ``time`` in the
+        model's coordinates) and ``is_equilibrium``; in the model's
+        coordinates with constraints also the constraint Jacobian and the
+        Lagrange multipliers. ``K`` includes the stiffness of the preloaded
+        constraints and, off an equilibrium, the derivative of M(q) q''.
+
+    Raises
+    ------
+    ModelError
+        If the system cannot be assembled, has first-order (ODE1)
+        coordinates, or has no static equilibrium for ``at="static"``.
+    ParameterError
+        If ``independent`` names coordinates that do not exist or do not
+        determine the others.
+
+    Warns
+    -----
+    NonEquilibriumWarning
+        If the operating point is not an equilibrium; the message gives the
+        residual and the coordinates the frozen modes are written in.
+    ClosedLoopWarning
+        If a load user function's forces depend on the state in a way
+        Exudyn's Jacobian does not see (undeclared dependencies).
+
+    Notes
+    -----
+    At an equilibrium the modes do not depend on the coordinates: the
+    equations are written in the model's coordinates, with the constraints
+    in ``constraint_jacobian``. Away from it the frozen modes do, and
+    exumodal uses standard ones: the model's coordinates for an unconstrained
+    model without 3-D rotations; otherwise independent coordinates with
+    every 3-D rotation as a body-frame increment (also at an equilibrium:
+    Exudyn's Lie-group rotation-vector node needs it). The system's state is
+    restored afterwards.
+    """
+    assemble(mbs)
+    coordinates, velocities, time = requested_state(mbs, at, static_settings)
+    state = evaluate(mbs, coordinates, velocities, time, include_controllers)
+    labels = coordinate_labels(mbs)
+    charts = NodeCharts(mbs, coordinates, velocities)
+    residuals = equilibrium_residuals(state, charts.length)
+    equilibrium = is_equilibrium(residuals)
+    common = dict(
+        coordinates=coordinates,
+        velocities=velocities,
+        accelerations=state.accelerations,
+        time=time,
+        multipliers=state.multipliers,
+        is_equilibrium=equilibrium,
+    )
+    if independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.G.shape[0]):
+        lin = LinearizedSystem(
+            M=state.M,
+            D=state.D,
+            K=state.K + state.K_constraints,
+            labels=labels,
+            constraint_jacobian=state.G,
+            **common,
+        )
+        written_in = "the model's coordinates"
+    else:
+        with ExudynModel(mbs) as model:
+            model.set_state(coordinates, velocities, time)
+            partition = Partition(model, charts, independent)
+            rates = [rate[partition.independent] for rate in charts.operating_rates(state.accelerations)]
+            residual = state.M @ state.accelerations - state.forces
+            M, D, K, to_model = reduced_matrices(partition, rates, (state.M, state.D, state.K, residual))
+        lin = LinearizedSystem(M=M, D=D, K=K, labels=partition.labels, to_model=to_model, model_labels=labels, **common)
+        written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
+    if not equilibrium:
+        warnings.warn(
+            f"linearize: the operating point is not an equilibrium (unbalanced force {residuals[0]:.1e} and velocity "
+            f"forces {residuals[1]:.1e} of the force scale ||K|| L, equilibrium below {EQUILIBRIUM_TOLERANCE:g}): its "
+            f"frozen modes depend on the coordinates; they are those of the equations in {written_in}",
+            NonEquilibriumWarning,
+            stacklevel=2,
+        )
+    return lin

@@ -1,0 +1,340 @@
+"""Exudyn plumbing of the linearization: states, forces, Jacobians, mass and constraint matrices.
+
+Everything here evaluates the Exudyn system at a given state through one
+initialized static solver (``exu.MainSolverStatic``), whose ``Compute...``
+functions work on the system's *current* configuration; :class:`ExudynModel`
+sets that configuration and restores the system afterwards.
+"""
+
+import copy
+from contextlib import contextmanager
+
+import numpy as np
+import exudyn as exu
+
+from ..controllers import controllers_of
+from ..errors import ModelError
+from .system import CoordinateLabel
+
+INITIAL = exu.ConfigurationType.Initial
+CURRENT = exu.ConfigurationType.Current
+REFERENCE = exu.ConfigurationType.Reference
+
+# relative step of Exudyn's (forward-difference) numerical Jacobians of loads and of objects
+# without analytic Jacobians; two steps, h and h/2, combined by Richardson extrapolation give
+# O(h^2) + round-off / h: about 1e-10 relative, where Exudyn's default (1e-7, one step) gives 1e-7
+_RICHARDSON_STEP = 1e-4
+
+
+def coordinate_labels(mbs):
+    """Return the :class:`CoordinateLabel` of every ODE2 coordinate of an assembled system.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        An assembled system.
+
+    Returns
+    -------
+    tuple of CoordinateLabel
+        One label per global ODE2 coordinate, in Exudyn's order.
+    """
+    labels = {}
+    for node in range(mbs.systemData.NumberOfNodes()):
+        for local, index in enumerate(mbs.systemData.GetNodeLTGODE2(node)):
+            labels[int(index)] = CoordinateLabel(node, local)
+    return tuple(labels[i] for i in range(len(labels)))
+
+
+def global_index(mbs, node, coordinate):
+    """Return the global ODE2 index of a node's local coordinate in an assembled system."""
+    return int(mbs.systemData.GetNodeLTGODE2(node)[coordinate])
+
+
+def quiet_settings(start_time=0.0):
+    """Exudyn settings for solvers used only to evaluate the system: no output, no files, no sensors."""
+    settings = exu.SimulationSettings()
+    settings.staticSolver.verboseMode = 0
+    settings.timeIntegration.verboseMode = 0
+    settings.timeIntegration.startTime = start_time
+    settings.solution.file.write = False
+    settings.solution.sensors.active = False
+    return settings
+
+
+def assemble(mbs, owner="linearize"):
+    """Assemble ``mbs`` if it is not consistent, turning Exudyn's errors into :class:`ModelError`."""
+    if mbs.systemIsConsistent:
+        return
+    try:
+        mbs.Assemble()
+    except Exception as error:  # Exudyn raises its own exception types for inconsistent systems
+        raise ModelError(f"{owner}: the Exudyn system cannot be assembled: {error}") from error
+
+
+@contextmanager
+def initial_state(mbs, coordinates, velocities):
+    """Make (coordinates, velocities) the system's initial state for the block, then restore it."""
+    state = mbs.systemData
+    saved = np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL))
+    state.SetODE2Coordinates(coordinates, INITIAL)
+    state.SetODE2Coordinates_t(velocities, INITIAL)
+    try:
+        yield
+    finally:
+        state.SetODE2Coordinates(saved[0], INITIAL)
+        state.SetODE2Coordinates_t(saved[1], INITIAL)
+
+
+def user_function_loads(mbs):
+    """Numbers of the loads that have a load user function (Python or symbolic)."""
+    return [i for i in range(mbs.systemData.NumberOfLoads()) if mbs.GetLoad(i).get("loadUserFunction", 0) != 0]
+
+
+@contextmanager
+def without_load_user_functions(mbs, loads):
+    """Switch off the user functions of ``loads`` for the block (each then applies its constant ``load``)."""
+    saved = {load: mbs.GetLoad(load)["loadUserFunction"]["function"] for load in loads}
+    try:
+        for load in loads:
+            mbs.SetLoadParameter(load, "loadUserFunction", 0)
+        yield
+    finally:
+        for load, function in saved.items():
+            mbs.SetLoadParameter(load, "loadUserFunction", function)
+
+
+class ExudynModel:
+    """An assembled Exudyn system evaluated at chosen states, with its state restored on exit.
+
+    Use as a context manager; ``set_state`` chooses the current configuration
+    that the evaluations (forces, mass matrix, Jacobians, constraints) refer to.
+    """
+
+    def __init__(self, mbs, numerical_step=None):
+        self.mbs = mbs
+        self._settings = quiet_settings()
+        if numerical_step is not None:
+            self._settings.staticSolver.newton.numericalDifferentiation.relativeEpsilon = numerical_step
+        self._solver = exu.MainSolverStatic()
+
+    def __enter__(self):
+        state = self.mbs.systemData
+        self._saved = [
+            (np.array(state.GetODE2Coordinates(config)), np.array(state.GetODE2Coordinates_t(config)))
+            for config in (INITIAL, CURRENT)
+        ]
+        self._saved_time = state.GetTime(CURRENT)
+        self._saved_multipliers = np.array(state.GetAECoordinates(CURRENT))
+        self._solver.InitializeSolver(self.mbs, self._settings)
+        self.n = self._solver.GetODE2size()
+        self.n_constraints = self._solver.GetAEsize()
+        if self._solver.GetODE1size():
+            self.__exit__(None, None, None)
+            raise ModelError("linearize: systems with ODE1 (first-order) coordinates are not supported")
+        return self
+
+    def __exit__(self, *exception):
+        self._solver.FinalizeSolver(self.mbs, self._settings)
+        state = self.mbs.systemData
+        for config, (coordinates, velocities) in zip((INITIAL, CURRENT), self._saved):
+            state.SetODE2Coordinates(coordinates, config)
+            state.SetODE2Coordinates_t(velocities, config)
+        state.SetTime(self._saved_time, CURRENT)
+        state.SetAECoordinates(self._saved_multipliers, CURRENT)
+        return False
+
+    def set_state(self, coordinates, velocities, time):
+        """Make (coordinates, velocities, time) the current configuration."""
+        state = self.mbs.systemData
+        state.SetODE2Coordinates(np.asarray(coordinates, dtype=float), CURRENT)
+        state.SetODE2Coordinates_t(np.asarray(velocities, dtype=float), CURRENT)
+        state.SetTime(float(time), CURRENT)
+
+    def set_coordinates(self, coordinates):
+        """Change only the current coordinates."""
+        self.mbs.systemData.SetODE2Coordinates(np.asarray(coordinates, dtype=float), CURRENT)
+
+    def coordinates(self):
+        """The current coordinates."""
+        return np.array(self.mbs.systemData.GetODE2Coordinates(CURRENT))
+
+    def mass_matrix(self):
+        """M(q) at the current configuration (dense)."""
+        self._solver.ComputeMassMatrix(self.mbs)
+        return self._solver.GetSystemMassMatrix()[: self.n, : self.n].copy()
+
+    def forces(self):
+        """The right-hand side f(q, q', t) of M q'' = f - C^T lambda at the current configuration."""
+        self._solver.ComputeODE2RHS(self.mbs)
+        return self._solver.GetSystemResidual()[: self.n].copy()
+
+    def _jacobian(self, factor_ode2, factor_ode2_t, loads_jacobian):
+        self._solver.ComputeJacobianODE2RHS(
+            self.mbs,
+            scalarFactor_ODE2=factor_ode2,
+            scalarFactor_ODE2_t=factor_ode2_t,
+            scalarFactor_ODE1=0.0,
+            computeLoadsJacobian=loads_jacobian,
+        )
+        return self._solver.GetSystemJacobian()[: self.n, : self.n].copy()
+
+    def stiffness_and_damping(self):
+        """K = -df/dq and D = -df/dq' at the current configuration, every load's state dependence included.
+
+        Exudyn differentiates loads (and objects without analytic Jacobians)
+        by forward differences: the result of two step sizes is extrapolated.
+        """
+        return tuple(self._jacobian(*factors, loads_jacobian=2) for factors in ((-1.0, 0.0), (0.0, -1.0)))
+
+    def constraint_jacobian(self):
+        """C_q (m x n) of the algebraic equations at the current configuration."""
+        if not self.n_constraints:
+            return np.zeros((0, self.n))
+        size = self.n + self.n_constraints
+        self._solver.SetSystemJacobian(np.zeros((size, size)))  # ComputeJacobianAE adds to what is there
+        self._solver.ComputeJacobianAE(self.mbs, scalarFactor_ODE2=1.0, scalarFactor_ODE2_t=0.0, scalarFactor_ODE1=0.0, velocityLevel=False)
+        return self._solver.GetSystemJacobian()[self.n :, : self.n].copy()
+
+    def constraint_residual(self):
+        """The algebraic equations C(q) (position level) at the current configuration."""
+        if not self.n_constraints:
+            return np.zeros(0)
+        self._solver.ComputeAlgebraicEquations(self.mbs, velocityLevel=False)
+        return self._solver.GetSystemResidual()[self.n :].copy()
+
+
+def extrapolated_jacobians(mbs, coordinates, velocities, time):
+    """K, D of :meth:`ExudynModel.stiffness_and_damping` by Richardson extrapolation of two step sizes."""
+    results = []
+    for step in (_RICHARDSON_STEP, _RICHARDSON_STEP / 2):
+        with ExudynModel(mbs, numerical_step=step) as model:
+            model.set_state(coordinates, velocities, time)
+            results.append(model.stiffness_and_damping())
+    (K1, D1), (K2, D2) = results
+    return 2.0 * K2 - K1, 2.0 * D2 - D1
+
+
+def controller_matrices(mbs):
+    """K and D (n x n) that exumodal's controllers add: their objects' matrices at their coordinates."""
+    n = mbs.systemData.ODE2Size()
+    K, D = np.zeros((n, n)), np.zeros((n, n))
+    for controller in controllers_of(mbs):
+        item = mbs.GetObject(controller.feedback)
+        ltg = np.array(mbs.systemData.GetObjectLTGODE2(int(controller.feedback)), dtype=int)
+        np.add.at(K, (ltg[:, None], ltg[None, :]), np.asarray(item["stiffnessMatrix"].Convert2DenseMatrix()))
+        np.add.at(D, (ltg[:, None], ltg[None, :]), np.asarray(item["dampingMatrix"].Convert2DenseMatrix()))
+    return K, D
+
+
+def constraint_objects(mbs):
+    """The objects with reaction forces (constraints); refuses velocity-level (non-holonomic) ones."""
+    reaction = exu.ComputeItemType.ReactionForces
+    constraints = [i for i in range(mbs.systemData.NumberOfObjects()) if reaction in mbs.ComputeItem(exu.ObjectIndex(i))]
+    for item in constraints:
+        if mbs.GetObject(item).get("velocityLevel", False):
+            raise ModelError(f"linearize: constraint object {item} is at velocity level (non-holonomic), which is not supported")
+    return constraints
+
+
+def central_differences(model, coordinates, columns, evaluate, relative_step=1e-6):
+    """Derivatives of ``evaluate()`` (a vector at the model's current state) by the given coordinates.
+
+    The current coordinates are set to ``coordinates`` +- a step in each column in turn, and
+    restored; returns the derivatives as columns of a matrix.
+    """
+    derivatives = []
+    try:
+        for column in columns:
+            step = relative_step * max(1.0, abs(coordinates[column]))
+            values = []
+            for sign in (1.0, -1.0):
+                perturbed = coordinates.copy()
+                perturbed[column] += sign * step
+                model.set_coordinates(perturbed)
+                values.append(np.asarray(evaluate()))
+            derivatives.append((values[0] - values[1]) / (2.0 * step))
+    finally:
+        model.set_coordinates(coordinates)
+    return np.array(derivatives).T.reshape(-1, len(columns))
+
+
+def constraint_stiffness(model, multipliers, coordinates):
+    """d(C_q^T lambda)/dq with lambda fixed: the stiffness of preloaded constraints.
+
+    Exudyn's Jacobians leave this term out; without it a pendulum in Cartesian coordinates has no
+    lateral stiffness (omega = 0 instead of sqrt(g / L)).
+    """
+    mbs = model.mbs
+    n = len(coordinates)
+    stiffness = np.zeros((n, n))
+    mbs.systemData.SetAECoordinates(multipliers, CURRENT)
+    for item in constraint_objects(mbs):
+        # the reaction forces act on the item's coordinates, which may repeat a global one
+        ltg = np.array(mbs.systemData.GetObjectLTGODE2(item), dtype=int)
+        columns = np.unique(ltg)
+        reaction = lambda: mbs.ComputeItem(exu.ObjectIndex(item), exu.ComputeItemType.ReactionForces)  # noqa: E731
+        np.add.at(stiffness, (ltg[:, None], columns[None, :]), central_differences(model, coordinates, columns, reaction))
+    return stiffness
+
+
+def inertia_stiffness(model, coordinates, accelerations):
+    """d(M(q) a)/dq with the accelerations a fixed, for the coordinates whose mass matrix depends on q.
+
+    Exudyn's Jacobians are those of the right-hand side; off an equilibrium (a != 0) the
+    configuration dependence of the mass matrix adds this term to the stiffness.
+    """
+    n = len(coordinates)
+    columns = _configuration_dependent_columns(model, coordinates)
+    stiffness = np.zeros((n, n))
+    if columns.size:
+        stiffness[:, columns] = central_differences(model, coordinates, columns, lambda: model.mass_matrix() @ accelerations)
+    return stiffness
+
+
+def _configuration_dependent_columns(model, coordinates):
+    """Coordinates of the nodes of objects whose mass matrix changes with the configuration."""
+    mbs = model.mbs
+    constant = {"Mass1D", "MassPoint", "MassPoint2D", "Rotor1D", "GenericODE2", "ConnectorCoordinateSpringDamper"}
+    columns = set()
+    for item in range(mbs.systemData.NumberOfObjects()):
+        data = mbs.GetObject(item)
+        if data["objectType"] in constant:
+            continue
+        columns.update(int(i) for i in mbs.systemData.GetObjectLTGODE2(item))
+    return np.array(sorted(columns), dtype=int)
+
+
+def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_loads, loads):
+    """How much of the user-function loads' state dependence Exudyn's Jacobian misses.
+
+    Compares the central difference of the loads' forces along a fixed
+    direction of the state with what their Jacobians ``K_loads``, ``D_loads``
+    (Exudyn's, with minus without those loads) predict. Returns the relative
+    mismatch: 0 when Exudyn sees all of it, 1 when it sees none.
+    """
+    rng = np.random.default_rng(20261213)
+    n = len(coordinates)
+    dq = rng.uniform(-1.0, 1.0, n) * max(1.0, float(np.abs(coordinates).max(initial=0.0)))
+    dv = rng.uniform(-1.0, 1.0, n) * max(1.0, float(np.abs(velocities).max(initial=0.0)))
+    step = 1e-6
+
+    def change(model):
+        values = []
+        for sign in (1.0, -1.0):
+            model.set_state(coordinates + sign * step * dq, velocities + sign * step * dv, time)
+            values.append(model.forces())
+        return (values[0] - values[1]) / (2.0 * step)
+
+    with ExudynModel(mbs) as model:
+        actual = change(model)
+        with without_load_user_functions(mbs, loads):
+            actual = actual - change(model)
+    size = np.linalg.norm(actual)
+    predicted = -(K_loads @ dq + D_loads @ dv)
+    return 0.0 if size == 0 else float(np.linalg.norm(actual - predicted) / size)
+
+
+def copy_settings(settings):
+    """A deep copy of Exudyn simulation settings."""
+    return copy.deepcopy(settings)

@@ -1,0 +1,222 @@
+"""The operating point of a linearization: the state, its consistent accelerations, and whether it is an equilibrium."""
+
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+import exudyn as exu
+import scipy.linalg
+
+from ..checks import real_number
+from ..errors import ClosedLoopWarning, InputTypeError, ModelError, ParameterError
+from .assembly import (
+    CURRENT,
+    INITIAL,
+    ExudynModel,
+    assemble,
+    constraint_stiffness,
+    controller_matrices,
+    copy_settings,
+    extrapolated_jacobians,
+    inertia_stiffness,
+    initial_state,
+    load_user_function_check,
+    quiet_settings,
+    user_function_loads,
+    without_load_user_functions,
+)
+from .charts import NodeCharts, curvature
+from .system import frozen_array
+
+# relative size (of the force scale ||K|| L) of unbalanced forces and velocity terms that count as balanced
+EQUILIBRIUM_TOLERANCE = 1e-10
+# a load user function whose forces change with the state by more than this fraction beyond what
+# Exudyn's Jacobian of it predicts reads coordinates Exudyn was not told of
+_UNSEEN = 1e-3
+_EPS = np.finfo(float).eps
+
+
+class State(NamedTuple):
+    """An Exudyn system evaluated at one state: Exudyn's matrices, forces, consistent accelerations.
+
+    ``K`` is -df/dq plus, where the accelerations are not negligible, d(M a)/dq;
+    ``K_constraints`` the stiffness of the preloaded constraints (d(C_q^T lambda)/dq).
+    """
+
+    coordinates: np.ndarray
+    velocities: np.ndarray
+    time: float
+    M: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    K_constraints: np.ndarray
+    G: np.ndarray
+    forces: np.ndarray
+    accelerations: np.ndarray
+    multipliers: np.ndarray
+
+
+def requested_state(mbs, at, static_settings=None):
+    """(coordinates, velocities, time) of ``at``: "initial", "static" or (coordinates, velocities[, time])."""
+    state = mbs.systemData
+    n = state.ODE2Size()
+    if isinstance(at, str):
+        if at == "initial":
+            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0
+        if at == "static":
+            return static_equilibrium(mbs, static_settings), np.zeros(n), 0.0
+        raise ParameterError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}")
+    try:
+        coordinates, velocities, *rest = at
+    except (TypeError, ValueError) as error:
+        raise InputTypeError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}") from error
+    time = real_number("linearize", "at time", rest[0]) if rest else 0.0
+    return (
+        np.array(frozen_array("linearize", "at coordinates", coordinates, (n,))),
+        np.array(frozen_array("linearize", "at velocities", velocities, (n,))),
+        time,
+    )
+
+
+def _exudyn_accelerations(mbs, time):
+    """Accelerations and multipliers consistent with the initial state, by Exudyn's dynamic solver."""
+    settings = quiet_settings(start_time=time)
+    solver = exu.MainSolverImplicitSecondOrder()
+    solver.InitializeSolver(mbs, settings)  # solves [M C^T; C 0][a; lambda] = [f; g] at the initial state
+    try:
+        return np.array(mbs.systemData.GetODE2Coordinates_tt()), np.array(mbs.systemData.GetAECoordinates())
+    finally:
+        solver.FinalizeSolver(mbs, settings)
+
+
+def _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers):
+    """Exudyn's accelerations, or where they do not solve [M C^T; C 0][a; lambda] = [f; -gamma] (a singular M,
+    for which Exudyn returns zeros), the least-squares solution of that system."""
+    residual = M @ accelerations + G.T @ multipliers - forces
+    scale = np.linalg.norm(forces) + np.linalg.norm(M @ accelerations) + np.linalg.norm(G.T @ multipliers)
+    if np.linalg.norm(residual) <= 1e-9 * max(scale, np.finfo(float).tiny):
+        return accelerations, multipliers
+    n, m = M.shape[0], G.shape[0]
+    gamma = curvature(model, charts, model.coordinates(), charts.v0)
+    system = np.block([[M, G.T], [G, np.zeros((m, m))]])
+    solution = scipy.linalg.lstsq(system, np.concatenate([forces, -gamma]))[0]
+    return solution[:n], solution[n:]
+
+
+def _negligible(accelerations, M, K, length):
+    """True if the accelerations are round-off of the model's scale omega^2 L (omega^2 = ||K|| / ||M||)."""
+    norm_M = np.linalg.norm(M, 2)
+    scale = np.linalg.norm(K, 2) / norm_M * length if norm_M > 0 else 0.0
+    return np.abs(accelerations).max(initial=0.0) <= 1e3 * _EPS * scale
+
+
+def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
+    """The system's matrices, forces and consistent accelerations at one state (see :class:`State`).
+
+    ``include_controllers=False`` leaves out exumodal's controllers and the
+    state dependence of every load user function (the mechanics only); the
+    accelerations are those of the whole system either way.
+    """
+    with initial_state(mbs, coordinates, velocities):
+        accelerations, multipliers = _exudyn_accelerations(mbs, time)
+    K, D = extrapolated_jacobians(mbs, coordinates, velocities, time)
+    loads = user_function_loads(mbs)
+    if loads:
+        with without_load_user_functions(mbs, loads):
+            K_passive, D_passive = extrapolated_jacobians(mbs, coordinates, velocities, time)
+        unseen = load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
+        if unseen > _UNSEEN:
+            names = ", ".join(f"{i} ({mbs.GetLoad(i)['name'] or 'unnamed'})" for i in loads)
+            warnings.warn(
+                f"linearize: the forces of load user function(s) {names} change with the state by "
+                f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
+                "out of the closed loop. Declare the coordinates a load reads after Assemble with "
+                "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
+                ClosedLoopWarning,
+                stacklevel=3,
+            )
+        if not include_controllers:
+            K, D = K_passive, D_passive
+    if not include_controllers:
+        K_controllers, D_controllers = controller_matrices(mbs)
+        K, D = K - K_controllers, D - D_controllers
+    charts = NodeCharts(mbs, coordinates, velocities)
+    with ExudynModel(mbs) as model:
+        model.set_state(coordinates, velocities, time)
+        M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
+        accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
+        K_constraints = constraint_stiffness(model, multipliers, coordinates) if G.shape[0] else np.zeros_like(K)
+        if not _negligible(accelerations, M, K + K_constraints, charts.length):
+            K = K + inertia_stiffness(model, coordinates, accelerations)
+    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers)
+
+
+def equilibrium_residuals(state, length):
+    """(unbalanced force, velocity term) relative to the force scale ||K|| L of the motions the constraints allow.
+
+    The unbalanced force is the part of f that the constraints cannot carry;
+    the velocity term ||v|| max(||D||, sqrt(||M|| ||K||)) measures the forces
+    the velocities make. Both are zero at an equilibrium.
+    """
+    basis = scipy.linalg.null_space(state.G) if state.G.shape[0] else np.eye(len(state.coordinates))
+    M, D, K = (basis.T @ A @ basis for A in (state.M, state.D, state.K + state.K_constraints))
+    norms = [np.linalg.norm(A, 2) if A.size else 0.0 for A in (M, D, K)]
+    scale = norms[2] * length
+    unbalanced = np.linalg.norm(basis.T @ state.forces)
+    velocity_term = np.linalg.norm(state.velocities) * max(norms[1], np.sqrt(norms[0] * norms[2]))
+    if scale == 0:
+        return (0.0 if unbalanced == 0 else np.inf), (0.0 if velocity_term == 0 else np.inf)
+    return unbalanced / scale, velocity_term / scale
+
+
+def is_equilibrium(residuals):
+    """True if both of :func:`equilibrium_residuals` are below :data:`EQUILIBRIUM_TOLERANCE`."""
+    return max(residuals) <= EQUILIBRIUM_TOLERANCE
+
+
+def static_equilibrium(mbs, settings=None):
+    """Coordinates of the static equilibrium under the model's loads, by Exudyn's static solver.
+
+    A system already in equilibrium (by its residual forces) is taken as it
+    is: Exudyn's static solver needs a regular Jacobian, which a hanging
+    pendulum does not have. Otherwise the solver is run (again from its result
+    while the residual is above :data:`EQUILIBRIUM_TOLERANCE`, at most twice).
+    """
+    assemble(mbs)
+    n = mbs.systemData.ODE2Size()
+    coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
+    length = NodeCharts(mbs, coordinates, np.zeros(n)).length
+    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), 0.0), length)
+    if is_equilibrium(residuals):
+        return coordinates
+    if settings is None:
+        settings = quiet_settings()
+        # a mass-proportional term in the Jacobian only (the equilibrium is unchanged) lets Newton
+        # start where the stiffness is singular, e.g. a slack spring that stiffens laterally under load
+        settings.staticSolver.stabilizerODE2term = 1.0
+    elif isinstance(settings, exu.SimulationSettings):
+        settings = copy_settings(settings)
+        settings.solution.file.write = False
+    else:
+        raise InputTypeError(f"linearize: static_settings must be an exudyn.SimulationSettings, got {type(settings).__name__}")
+    for _ in range(2):
+        with initial_state(mbs, coordinates, np.zeros(n)):
+            try:
+                converged = mbs.SolveStatic(settings)
+            except Exception as error:  # Exudyn raises its own types when the Newton iteration fails
+                summary = " ".join(str(error).strip().split("\n\n")[0].split())
+                raise ModelError(f"linearize: Exudyn's static solver found no equilibrium: {summary}") from error
+            if not converged:
+                raise ModelError(
+                    "linearize: Exudyn's static solver found no equilibrium (Newton did not converge); "
+                    "pass static_settings= (e.g. load steps, staticSolver.newton tolerances)"
+                )
+            coordinates = np.array(mbs.systemData.GetODE2Coordinates(CURRENT))
+        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), 0.0), length)
+        if is_equilibrium(residuals):
+            return coordinates
+    raise ModelError(
+        f"linearize: Exudyn's static solver stopped at a state whose unbalanced force is {residuals[0]:.1e} of the "
+        f"force scale ||K|| L (an equilibrium has < {EQUILIBRIUM_TOLERANCE:g}); pass static_settings= with tighter "
+        "staticSolver.newton tolerances"
+    )

@@ -1,0 +1,136 @@
+"""The value object of a linearization: M, D, K with their coordinates and operating point."""
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from ..checks import real_number
+from ..errors import ParameterError
+
+
+class CoordinateLabel(NamedTuple):
+    """One coordinate of a linearization: an Exudyn node and the node's local coordinate.
+
+    ``coordinate`` is the index of one of the node's ODE2 coordinates
+    (``"node3/q2"``), or the name of a body-frame rotation increment of a
+    rigid-body node (``"rx"``, ``"ry"``, ``"rz"``: ``"node3/rx"``), which
+    replaces the node's rotation parameters where they are linearized as
+    rotations (see :func:`exumodal.linearize`).
+    """
+
+    node: int | None
+    coordinate: int | str
+
+    def __str__(self):
+        local = f"q{self.coordinate}" if isinstance(self.coordinate, (int, np.integer)) else str(self.coordinate)
+        return local if self.node is None else f"node{self.node}/{local}"
+
+
+def frozen_array(owner, name, value, shape):
+    """``value`` as a read-only float array of the given shape with finite entries, or raise naming ``name``."""
+    array = np.array(value, dtype=float)
+    if array.shape != shape:
+        raise ParameterError(f"{owner}: {name} must have shape {shape}, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"{owner}: {name} must be finite, got non-finite entries at {np.argwhere(~np.isfinite(array)).tolist()}")
+    array.setflags(write=False)
+    return array
+
+
+def _labels(owner, name, labels, count, default):
+    labels = tuple(labels) if labels else default
+    if len(labels) != count:
+        raise ParameterError(f"{owner}: {name} must have {count} entries, got {len(labels)}")
+    return tuple(CoordinateLabel(*label) for label in labels)
+
+
+@dataclass(frozen=True)
+class LinearizedSystem:
+    """The linearized equations M q'' + D q' + K q = 0 about an operating point.
+
+    The rows and columns of M, D, K are the coordinates named by ``labels``:
+    the model's global ODE2 coordinates, or, where :func:`exumodal.linearize`
+    wrote the equations in independent coordinates (coordinate partitioning,
+    rotations as body-frame increments), those; ``to_model`` maps them to the
+    model's coordinates (``model_labels``), in which mode shapes are reported.
+
+    With constraints, the coordinates are also bound by
+    ``constraint_jacobian @ q = 0``; ``K`` then includes the stiffness of the
+    constraint reaction forces at the operating point's multipliers.
+
+    Parameters
+    ----------
+    M, D, K : array_like
+        Mass, damping and stiffness matrices (n x n); need not be symmetric,
+        ``M`` may be singular.
+    labels : sequence of CoordinateLabel, optional
+        What each row is; default ``q0, q1, ...``.
+    coordinates, velocities, accelerations : array_like, optional
+        The operating point in the model's coordinates (one value per model
+        coordinate each); default zeros.
+    time : float, optional
+        The operating point's time [s].
+    constraint_jacobian : array_like, optional
+        Jacobian of the algebraic constraints (m x n); default none.
+    multipliers : array_like, optional
+        The Lagrange multipliers of the model's algebraic equations at the
+        operating point (Exudyn's order); default none.
+    to_model : array_like, optional
+        (n_model x n): a small motion ``q`` of these coordinates moves the
+        model's coordinates by ``to_model @ q``; default the identity.
+    model_labels : sequence of CoordinateLabel, optional
+        The model's coordinates, one per row of ``to_model``; default ``labels``.
+    is_equilibrium : bool, optional
+        Whether the operating point is an equilibrium (at rest, forces
+        balanced); default True. Away from an equilibrium the frozen modes
+        depend on the coordinates M, D, K are written in.
+    """
+
+    M: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    labels: tuple = ()
+    coordinates: np.ndarray = None
+    velocities: np.ndarray = None
+    time: float = 0.0
+    constraint_jacobian: np.ndarray = None
+    multipliers: np.ndarray = None
+    to_model: np.ndarray = None
+    model_labels: tuple = ()
+    accelerations: np.ndarray = None
+    is_equilibrium: bool = True
+
+    def __post_init__(self):
+        owner = "LinearizedSystem"
+        M = np.asarray(self.M)
+        if M.ndim != 2 or M.shape[0] != M.shape[1]:
+            raise ParameterError(f"{owner}: M must be a square matrix, got shape {M.shape}")
+        n = M.shape[0]
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen dataclass)
+        for name in ("M", "D", "K"):
+            put(name, frozen_array(owner, name, getattr(self, name), (n, n)))
+        put("labels", _labels(owner, "labels", self.labels, n, tuple(CoordinateLabel(None, i) for i in range(n))))
+        if self.to_model is None:
+            put("to_model", frozen_array(owner, "to_model", np.eye(n), (n, n)))
+            put("model_labels", _labels(owner, "model_labels", self.model_labels, n, self.labels))
+        else:
+            rows = np.shape(self.to_model)[0] if np.ndim(self.to_model) == 2 else -1
+            put("to_model", frozen_array(owner, "to_model", self.to_model, (rows, n)))
+            put("model_labels", _labels(owner, "model_labels", self.model_labels, rows, ()))
+        n_model = len(self.model_labels)
+        for name in ("coordinates", "velocities", "accelerations"):
+            value = getattr(self, name)
+            put(name, frozen_array(owner, name, np.zeros(n_model) if value is None else value, (n_model,)))
+        put("time", real_number(owner, "time", self.time))
+        jacobian = np.zeros((0, n)) if self.constraint_jacobian is None else np.asarray(self.constraint_jacobian, dtype=float)
+        m = jacobian.shape[0] if jacobian.ndim == 2 else 1
+        put("constraint_jacobian", frozen_array(owner, "constraint_jacobian", jacobian, (m, n)))
+        value = np.zeros(m) if self.multipliers is None else np.asarray(self.multipliers, dtype=float)
+        put("multipliers", frozen_array(owner, "multipliers", value, (value.size,)))
+        put("is_equilibrium", bool(self.is_equilibrium))
+
+    @property
+    def size(self):
+        """Number of coordinates n (rows of M)."""
+        return self.M.shape[0]
