@@ -76,8 +76,10 @@ def test_free_free_ancf_cable(mbs):
     lowest three bending modes after the 3 rigid-body modes), and
     omega_1(closed form) - omega_1 = -2.7613614363986017e-05 rad/s, with the
     Euler-Bernoulli free-free root beta_1 L = 4.730040744862704 of
-    cos(beta L) cosh(beta L) = 1, omega = beta^2 sqrt(EI / rho A). Also all
-    129 elastic modes against Exudyn's ComputeODE2Eigenvalues (7e-11 when issue 8 was filed).
+    cos(beta L) cosh(beta L) = 1, omega = beta^2 sqrt(EI / rho A). Exudyn 1.13
+    and exumodal both give omega_1 = 83.17966446 today (1.5e-9 from the stored
+    value, the mesh error -2.7489e-05, 1.2e-7 from the stored one). Also all
+    129 elastic modes against Exudyn's ComputeODE2Eigenvalues (7e-11).
     """
     model = ancf_cable(mbs)
     mbs.Assemble()
@@ -109,13 +111,13 @@ def test_constrained_mass_spring_damper(mbs):
     closed_form = 50.0 * (-0.05 + 1j * np.sqrt(1 - 0.05**2))
     assert result.kinds == ("oscillatory",)
     assert_allclose(result.eigenvalues, [closed_form], rtol=1e-12)
-    assert_allclose(result.eigenvalues, [-2.5 + 49.937461j], atol=5e-7)  # the value as printed by the script
+    assert_allclose(result.eigenvalues, [-2.5 + 49.937461j], atol=5e-7)  # the value of issue 8
     assert_allclose(exudyn_damped_eigenvalues(mbs), [closed_form], rtol=1e-12)
 
 
 @pytest.mark.parametrize("node_type", ROTATION_PARAMETERS)
 def test_preloaded_hinged_bar_at_its_static_equilibrium(mbs, node_type):
-    """complexEigenvaluesTest.py, second model: the hinged bar with a damped tip spring, 10 % preloaded.
+    """complexEigenvaluesTest.py, second model: the hinged bar with a damped tip spring, stretched at rest.
 
     The spring's y force k (L sin(phi) + a - s) (a = 0.02 m anchor depth,
     s = 0.018 m offset, L = 0.1 m) turns the bar to sin(phi) = -(a - s) / L
