@@ -158,20 +158,45 @@ def _orthogonalize_repeated(eigenvalues, kinds, shapes, M):
     return shapes
 
 
-def _classified(pencil, eigenvalues, right, left):
+def _error_bounds(eigenvalues, first_order):
+    """Per eigenvalue, its error bound: the first-order bound, or for a near-defective one its Hoelder bound.
+
+    A defective eigenvalue (a Jordan block: a free body's double zero,
+    critical damping) has an unbounded first-order bound kappa eta, but a
+    perturbation of size eta splits a double one only by r ~ sqrt(eta),
+    into copies whose first-order bounds are about kappa eta ~ r (eta / eta_split).
+    With r half the distance g to the nearest other eigenvalue that gives
+    |d lambda| <~ sqrt(2 kappa eta r) = sqrt(kappa eta g): the bound is the
+    smaller of the two (widened by :data:`_BOUND_SAFETY`), and never below
+    round-off of |lambda|.
+    """
+    if len(eigenvalues) < 2:
+        return first_order.copy()
+    distance = np.abs(eigenvalues[:, None] - eigenvalues[None, :])
+    np.fill_diagonal(distance, np.inf)
+    gap = distance.min(axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):  # inf * 0: a defective eigenvalue computed exactly, twice
+        hoelder = np.nan_to_num(np.sqrt(_BOUND_SAFETY * first_order * gap), nan=0.0)
+    return np.maximum(np.minimum(first_order, hoelder), _BOUND_SAFETY * _EPS * np.abs(eigenvalues))
+
+
+def _classified(pencil, eigenvalues, right, left, uncertainty):
     """Eigenvalues with proven zeros set to 0 and proven real ones made real, their kinds, bounds and conditions.
 
-    Each computed eigenvalue's error bound is its condition number times its
-    backward error (widened by :data:`_BOUND_SAFETY`):
-    it is zero (rigid) when 0 is within the bound, real when its imaginary part
-    is, and growing only when its real part exceeds it. Returns one entry per
-    reported mode (one per conjugate pair, every real eigenvalue).
+    Each computed eigenvalue's first-order error bound is its condition number
+    times its backward error, or the matrices' own uncertainty where that is
+    larger (widened by :data:`_BOUND_SAFETY`); see :func:`_error_bounds` for
+    defective ones. A mode is zero (rigid) when 0 is within the bound of its
+    value, real when its imaginary part is, and growing only when its real
+    part exceeds it. Returns one entry per reported mode (one per conjugate
+    pair, every real eigenvalue).
     """
     conditions = pencil.absolute_conditions(eigenvalues, right, left)
     errors = pencil.backward_errors(eigenvalues, right)
     with np.errstate(invalid="ignore"):  # inf * 0 where a defective eigenvalue is computed exactly
-        bounds = np.nan_to_num(_BOUND_SAFETY * conditions * np.maximum(errors, _EPS), nan=np.inf)
-    zero = (eigenvalues == 0) | ((np.abs(eigenvalues.real) <= bounds) & (np.abs(eigenvalues.imag) <= bounds))
+        first_order = np.nan_to_num(_BOUND_SAFETY * conditions * np.maximum(errors, max(_EPS, uncertainty)), nan=np.inf)
+    bounds = _error_bounds(eigenvalues, first_order)
+    zero = (np.abs(eigenvalues.real) <= bounds) & (np.abs(eigenvalues.imag) <= bounds)
     real = zero | (np.abs(eigenvalues.imag) <= bounds)
     keep = real | (eigenvalues.imag > 0)
     values = np.where(zero, 0.0, np.where(real, eigenvalues.real + 0j, eigenvalues))
@@ -221,7 +246,7 @@ def solve_modes(lin, n_modes=None):
         raise ModelError("solve_modes: the constraints leave no degree of freedom")
     pencil = _Pencil(*(basis.T @ A @ basis for A in (lin.M, lin.D, lin.K)))
     _check_pencil(pencil, lin.labels if lin.constraint_jacobian.shape[0] == 0 else None)
-    eigenvalues, shapes, kinds, bounds, conditions = _classified(pencil, *_quadratic_eigenpairs(pencil))
+    eigenvalues, shapes, kinds, bounds, conditions = _classified(pencil, *_quadratic_eigenpairs(pencil), lin.uncertainty)
 
     order = np.lexsort((eigenvalues.real, np.abs(eigenvalues)))
     if n_modes is not None:

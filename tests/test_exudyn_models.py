@@ -176,23 +176,17 @@ def _mechanism_transient_check(mbs):
 
 
 @pytest.mark.parametrize(
-    "node_type",
+    "node_type, transient_tolerance",
     [
-        ROTATION_PARAMETERS[0],
-        ROTATION_PARAMETERS[1],
-        pytest.param(
-            exu.NodeType.RotationRotationVector,
-            id="rotation-vector",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="issue 8 item 5: with rotation vectors, at the static equilibrium (coordinates not zero) "
-                "exumodal gives 242.3635 rad/s for the first mode where Euler parameters and Rxyz give 242.2838; "
-                "the transient (242.2685 rad/s) is 1.4e-5 from the latter after the integrator's period error, 3.4e-4 from the former",
-            ),
-        ),
+        (exu.NodeType.RotationEulerParameters, 1e-5),
+        (exu.NodeType.RotationRxyz, 1e-5),
+        # Exudyn integrates its Lie-group node with a Lie-group update, whose period error is not the
+        # trapezoidal rule's that trapezoidal_image() maps: 1.4e-5 was seen
+        (exu.NodeType.RotationRotationVector, 3e-5),
     ],
+    ids=["euler-parameters", "rxyz", "rotation-vector"],
 )
-def test_gravity_loaded_mechanism_against_its_transient(mbs, node_type):
+def test_gravity_loaded_mechanism_against_its_transient(mbs, node_type, transient_tolerance):
     """computeODE2AEeigenvaluesTest.py, second model: two hinged bars under gravity held by a spring.
 
     Stored there: 0.38811732950413347 = Exudyn's first frequency in Hz / 100
@@ -212,10 +206,27 @@ def test_gravity_loaded_mechanism_against_its_transient(mbs, node_type):
     assert_allclose(exudyn_first / (2 * np.pi), 38.81173295, rtol=1e-8)  # the stored reference (Hz)
     result, identified, predicted = _mechanism_transient_check(mbs)
     assert len(identified) == 2 and result.is_stable
-    assert_allclose(identified.imag, predicted.imag, rtol=1e-5)
+    assert_allclose(identified.imag, predicted.imag, rtol=transient_tolerance)
     assert_allclose(-identified.real / np.abs(identified), -predicted.real / np.abs(predicted), atol=2e-5)  # damping ratios
     first = identified[np.argmin(np.abs(identified))]
     assert abs(abs(first.imag) - exudyn_first) / exudyn_first > 5e-3  # the transient refutes the reference-configuration value
+
+
+def test_gravity_loaded_mechanism_modes_do_not_depend_on_the_rotation_parameters():
+    """At its static equilibrium the mechanism's modes are the same with Euler parameters, Rxyz and rotation vectors.
+
+    An equilibrium's modes are a property of the mechanism; the rotation
+    vectors there are not zero, where Exudyn's Lie-group node differs most
+    from a conventional parameterization (1e-9: the numerical derivatives).
+    """
+    results = []
+    for node_type in (exu.NodeType.RotationEulerParameters, exu.NodeType.RotationRxyz, exu.NodeType.RotationRotationVector):
+        container = exu.SystemContainer()
+        mbs = container.AddSystem()
+        gravity_loaded_mechanism(mbs, node_type=node_type)
+        results.append(exumodal.solve_modes(exumodal.linearize(mbs, at="static")).eigenvalues)
+    assert_allclose(results[1], results[0], rtol=1e-9)
+    assert_allclose(results[2], results[0], rtol=1e-9)
 
 
 # --- ANCFThinPlateTests.py -----------------------------------------------------------------------
@@ -248,7 +259,7 @@ def test_ancf_thin_plate_eigenmodes(mbs, simply_supported, stored, closed_form_f
     assert result.is_stable
     assert len(result) - len(modes) == (0 if simply_supported else 12)  # free-free: 6 rigid-body double zeros
     assert_allclose(modes[:n], stored, rtol=1e-8)
-    exudyn_frequencies, _ = mbs.ComputeODE2Eigenvalues(useSparseSolver=not simply_supported, numberOfEigenvalues=n + 6)
+    exudyn_frequencies, _ = mbs.ComputeODE2Eigenvalues(useSparseSolver=False, numberOfEigenvalues=n + 6)  # the sparse one starts at random
     exudyn_modes = np.sqrt(np.abs(exudyn_frequencies))[0 if simply_supported else 6 :][:n]
     assert_allclose(modes[:n], exudyn_modes, rtol=1e-10)
     scale = np.pi**2 * np.sqrt(model["plate_stiffness"] / model["mass_per_area"])  # the script's eigenvaluesFact (L = 1 m)
@@ -312,11 +323,6 @@ def test_spinning_cms_rotor_transient_does_not_grow(mbs, rotor_fem):
     assert swing(slice(-window, None)) < 0.7 * swing(slice(0, window))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 8 item 5: the spinning CMS rotor (Euler parameters, 50 Hz) is reported UNSTABLE: "
-    "+15.45 +- 260.4i 1/s, +0.30 +- 1151.9i and +4.7e-4 +- 157.08i (half the spin speed), while its transient decays",
-)
 def test_spinning_cms_rotor_modes_are_stable(mbs, rotor_fem):
     """objectFFRFreducedOrderTest.py spinning at 50 Hz: linearized at its initial state, no mode may grow.
 

@@ -15,11 +15,19 @@ equilibria), :mod:`.rotations` and :mod:`.charts` (independent coordinates).
 
 import warnings
 
+import numpy as np
+
 from ..errors import NonEquilibriumWarning
 from .assembly import ExudynModel, assemble, coordinate_labels, global_index
 from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
 from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state
 from .system import CoordinateLabel, LinearizedSystem
+
+def relative_uncertainty(matrices, errors):
+    """The largest error estimate relative to its matrix's 2-norm (0 where both vanish)."""
+    ratios = [error / np.linalg.norm(A, 2) if error else 0.0 for A, error in zip(matrices, errors)]
+    return float(max(ratios, default=0.0))
+
 
 __all__ = ["CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
 
@@ -112,6 +120,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         multipliers=state.multipliers,
         is_equilibrium=equilibrium,
     )
+
     if independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.G.shape[0]):
         lin = LinearizedSystem(
             M=state.M,
@@ -119,6 +128,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             K=state.K + state.K_constraints,
             labels=labels,
             constraint_jacobian=state.G,
+            uncertainty=relative_uncertainty((state.D, state.K + state.K_constraints), state.errors),
             **common,
         )
         written_in = "the model's coordinates"
@@ -128,8 +138,17 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             partition = Partition(model, charts, independent)
             rates = [rate[partition.independent] for rate in charts.operating_rates(state.accelerations)]
             residual = state.M @ state.accelerations - state.forces
-            M, D, K, to_model = reduced_matrices(partition, rates, (state.M, state.D, state.K, residual))
-        lin = LinearizedSystem(M=M, D=D, K=K, labels=partition.labels, to_model=to_model, model_labels=labels, **common)
+            M, D, K, to_model, errors = reduced_matrices(partition, rates, (state.M, state.D, state.K, residual), state.errors)
+        lin = LinearizedSystem(
+            M=M,
+            D=D,
+            K=K,
+            labels=partition.labels,
+            to_model=to_model,
+            model_labels=labels,
+            uncertainty=relative_uncertainty((D, K), errors),
+            **common,
+        )
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
     if not equilibrium:
         warnings.warn(

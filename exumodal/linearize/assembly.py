@@ -14,6 +14,7 @@ import exudyn as exu
 
 from ..controllers import controllers_of
 from ..errors import ModelError
+from .rotations import right_jacobian
 from .system import CoordinateLabel
 
 INITIAL = exu.ConfigurationType.Initial
@@ -182,10 +183,29 @@ class ExudynModel:
     def stiffness_and_damping(self):
         """K = -df/dq and D = -df/dq' at the current configuration, every load's state dependence included.
 
-        Exudyn differentiates loads (and objects without analytic Jacobians)
-        by forward differences: the result of two step sizes is extrapolated.
+        At Exudyn's Lie-group nodes (``RigidBodyRotVecLG``) Exudyn's Jacobians mix conventions: the
+        analytic Jacobians of objects are by body-frame rotation increments x, the numerical ones of
+        loads by the rotation vector nu (checked on exudyn 1.13.6); the objects' part of those columns
+        is turned into d/dnu = d/dx J_r(nu) here, so that all of K is by the node's coordinates.
         """
-        return tuple(self._jacobian(*factors, loads_jacobian=2) for factors in ((-1.0, 0.0), (0.0, -1.0)))
+        K, D = (self._jacobian(*factors, loads_jacobian=2) for factors in ((-1.0, 0.0), (0.0, -1.0)))
+        rotations = self._lie_group_rotations()
+        if rotations:
+            K_objects = self._jacobian(-1.0, 0.0, loads_jacobian=0)
+            for columns, jacobian in rotations:
+                K[:, columns] += K_objects[:, columns] @ (jacobian - np.eye(3))
+        return K, D
+
+    def _lie_group_rotations(self):
+        """(rotation-vector columns, J_r(nu)) of every Lie-group node at the current configuration."""
+        mbs = self.mbs
+        total = np.array(mbs.systemData.GetODE2Coordinates(REFERENCE)) + self.coordinates()
+        rotations = []
+        for node in range(mbs.systemData.NumberOfNodes()):
+            if mbs.GetNode(node)["nodeType"] == "RigidBodyRotVecLG":
+                columns = np.array(mbs.systemData.GetNodeLTGODE2(node)[3:6], dtype=int)
+                rotations.append((columns, right_jacobian(total[columns])))
+        return rotations
 
     def constraint_jacobian(self):
         """C_q (m x n) of the algebraic equations at the current configuration."""
@@ -205,14 +225,21 @@ class ExudynModel:
 
 
 def extrapolated_jacobians(mbs, coordinates, velocities, time):
-    """K, D of :meth:`ExudynModel.stiffness_and_damping` by Richardson extrapolation of two step sizes."""
+    """K, D of :meth:`ExudynModel.stiffness_and_damping` by Richardson extrapolation of two step sizes.
+
+    Exudyn differentiates loads (and objects without analytic Jacobians) by
+    forward differences, O(step); two steps h, h/2 give 2 J(h/2) - J(h) = J + O(h^2).
+    The third value estimates the errors left (2-norms of K and D): J(h) - J(h/2) is the
+    first-order error at h/2, the remainder is about that times the relative step (times 10).
+    """
     results = []
     for step in (_RICHARDSON_STEP, _RICHARDSON_STEP / 2):
         with ExudynModel(mbs, numerical_step=step) as model:
             model.set_state(coordinates, velocities, time)
             results.append(model.stiffness_and_damping())
     (K1, D1), (K2, D2) = results
-    return 2.0 * K2 - K1, 2.0 * D2 - D1
+    errors = tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(a - b, 2) for a, b in ((K1, K2), (D1, D2)))
+    return 2.0 * K2 - K1, 2.0 * D2 - D1, errors
 
 
 def controller_matrices(mbs):

@@ -24,6 +24,7 @@ has them) and only the maps, which are geometry, differentiated numerically
 here (fourth-order central differences).
 """
 
+import exudyn as exu
 import numpy as np
 import scipy.linalg
 
@@ -33,10 +34,13 @@ from .rotations import ROTATION_NODE_TYPES, RotationParameters, exp_map, right_j
 from .system import CoordinateLabel
 
 _AXES = ("rx", "ry", "rz")
+_TRANSLATIONS = ("tx", "ty", "tz")
 # steps of the central differences: this fraction of the model's length scale (positions), of a
 # radian (rotation increments) and of the velocity scale; the geometry is smooth, and the
 # fourth-order stencil leaves errors of (step)^4 and round-off / step, about 1e-12 either way
 _STEP = 1e-3
+# relative accuracy of the terms that come from the maps' numerical derivatives (1e-11 was seen)
+_MAP_ACCURACY = 1e-10
 # relative rank tolerance of the constraint Jacobian (its rows of Euler-parameter norms vanish)
 _RANK = 1e-10
 _NEWTON_ITERATIONS = 20
@@ -58,70 +62,118 @@ def _derivative(function, size, step):
     return np.stack(columns, axis=-1)
 
 
+class _RigidNode:
+    """One 3-D rigid-body node in the charts: translation and rotation as increments in its moving body frame.
+
+    The reference motion is the operating point's, frozen: x0 + t v0 and
+    R0 exp(t [omega0]); a configuration is x = x0 + t v0 + R(t) xi,
+    R = R(t) exp([theta]) with R(t) = R0 exp(t [omega0]). A steady spin is then
+    an equilibrium of (xi, theta), and nothing depends on the rotation
+    parameters or on the body's orientation.
+    """
+
+    def __init__(self, parameters, translation, rotation, chart, reference, coordinates, velocities):
+        self.parameters = parameters
+        self.translation, self.rotation = translation, rotation
+        self.chart_translation, self.chart_rotation = chart[:3], chart[3:]
+        self.reference = reference[rotation]
+        self.p0 = self.reference + coordinates[rotation]
+        self.R0 = parameters.matrix(self.p0)
+        self.omega0 = parameters.angular_velocity(self.p0, velocities[rotation])
+        self.S = skew(self.omega0)
+
+    def parameters_at(self, theta):
+        """The rotation parameters of R0 exp([theta])."""
+        return self.parameters.parameters(self.R0 @ exp_map(theta), self.p0)
+
+    def position(self, q, u):
+        q[self.translation] += self.R0 @ u[self.chart_translation]
+        q[self.rotation] = self.parameters_at(u[self.chart_rotation]) - self.reference
+
+    def _angular(self, u, u_t):
+        theta, theta_t = u[self.chart_rotation], u_t[self.chart_rotation]
+        p = self.parameters_at(theta)
+        carried = exp_map(theta).T @ self.omega0  # the reference's angular velocity, seen from the perturbed body
+        J = right_jacobian(theta)
+        return p, carried, J @ theta_t, J
+
+    def velocity(self, q_t, u, u_t):
+        xi, xi_t = u[self.chart_translation], u_t[self.chart_translation]
+        q_t[self.translation] += self.R0 @ (xi_t + self.S @ xi)
+        p, carried, relative, _ = self._angular(u, u_t)
+        q_t[self.rotation] = self.parameters.velocity_coordinates(p, carried + relative)
+
+    def acceleration(self, q_tt, u, u_t, u_tt):
+        xi, xi_t, xi_tt = u[self.chart_translation], u_t[self.chart_translation], u_tt[self.chart_translation]
+        q_tt[self.translation] = self.R0 @ (xi_tt + 2.0 * self.S @ xi_t + self.S @ self.S @ xi)
+        p, carried, relative, J = self._angular(u, u_t)
+        # d/dt (exp(-theta) omega0 + J_r(theta) theta'), the term J_r' theta' (second order) left out
+        alpha = -skew(relative) @ carried + J @ u_tt[self.chart_rotation]
+        q_tt[self.rotation] = self.parameters.acceleration_coordinates(p, self.parameters.velocity_coordinates(p, carried + relative), alpha)
+
+    def velocity_tangent(self, T, u):
+        T[np.ix_(self.translation, self.chart_translation)] = self.R0
+        theta = u[self.chart_rotation]
+        T[np.ix_(self.rotation, self.chart_rotation)] = self.parameters.velocity_tangent(self.parameters_at(theta)) @ right_jacobian(theta)
+
+    def position_rate(self, rate, q, q_t):
+        rate[self.rotation] = self.parameters.position_rate(self.reference + q[self.rotation], q_t[self.rotation])
+
+    def operating_rates(self, u_tt, accelerations, velocities):
+        u_tt[self.chart_translation] = self.R0.T @ accelerations[self.translation]
+        u_tt[self.chart_rotation] = self.parameters.angular_acceleration(self.p0, velocities[self.rotation], accelerations[self.rotation])
+
+
 class NodeCharts:
-    """Coordinates u: the model's, with each 3-D rotation's parameters replaced by a body-frame increment.
+    """Coordinates u: the model's, with each 3-D rigid-body node as increments in its moving body frame.
 
     The maps take u, u', u'' relative to the operating point: u = 0 is the
-    operating point; u' = 0, u'' = 0 of a rotation increment is the motion
-    with the operating point's angular velocity.
+    operating point; for a rigid-body node's increments u' = 0, u'' = 0 is
+    the reference motion (see :class:`_RigidNode`), for every other
+    coordinate u' and u'' are its velocity and acceleration.
     """
 
     def __init__(self, mbs, coordinates, velocities):
         labels = coordinate_labels(mbs)
         self.q0, self.v0 = np.asarray(coordinates, dtype=float), np.asarray(velocities, dtype=float)
         reference = np.array(mbs.systemData.GetODE2Coordinates(REFERENCE))
-        self.rotations = []  # (parameters, coordinate indices, chart indices, reference, p0, R0, omega0)
+        self.rigid = []
         additive, chart_labels = [], []
         for node in range(mbs.systemData.NumberOfNodes()):
-            ltg = [int(i) for i in mbs.systemData.GetNodeLTGODE2(node)]
+            ltg = np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int)
             node_type = mbs.GetNode(node)["nodeType"]
+            start = len(chart_labels)
             if node_type not in ROTATION_NODE_TYPES:
-                additive += [(index, len(chart_labels) + k) for k, index in enumerate(ltg)]
+                additive += [(index, start + k) for k, index in enumerate(ltg)]
                 chart_labels += [labels[index] for index in ltg]
                 continue
             parameters = RotationParameters(node_type)
-            additive += [(index, len(chart_labels) + k) for k, index in enumerate(ltg[:3])]
-            chart_labels += [labels[index] for index in ltg[:3]]
-            rotation = np.array(ltg[3 : 3 + parameters.size])
-            chart = np.arange(len(chart_labels), len(chart_labels) + 3)
-            chart_labels += [CoordinateLabel(node, axis) for axis in _AXES]
-            p0 = reference[rotation] + self.q0[rotation]
-            omega0 = parameters.angular_velocity(p0, self.v0[rotation])
-            self.rotations.append((parameters, rotation, chart, reference[rotation], p0, parameters.matrix(p0), omega0))
+            chart = np.arange(start, start + 6)
+            chart_labels += [CoordinateLabel(node, axis) for axis in _TRANSLATIONS + _AXES]
+            self.rigid.append(_RigidNode(parameters, ltg[:3], ltg[3 : 3 + parameters.size], chart, reference, self.q0, self.v0))
         self.additive = np.array([a for a, _ in additive], dtype=int).reshape(-1)
         self.additive_chart = np.array([c for _, c in additive], dtype=int).reshape(-1)
         self.labels = tuple(chart_labels)
         self.size = len(chart_labels)
-        positions = np.abs(reference + self.q0)[self.additive] if self.additive.size else np.zeros(0)
-        self.length = float(positions.max()) if positions.size and positions.max() > 0 else 1.0
+        self.length = _length_scale(mbs, reference + self.q0)
         self.steps = np.full(self.size, _STEP * self.length)
-        for *_, chart, _, _, _, _ in self.rotations:
-            self.steps[chart] = _STEP
-
-    def _rotation_state(self, u, u_t, entry):
-        parameters, rotation, chart, reference, p0, R0, omega0 = entry
-        x, x_t = u[chart], u_t[chart]
-        p = parameters.parameters(R0 @ exp_map(x), p0)
-        carried = exp_map(x).T @ omega0  # the operating point's angular velocity, seen from the increment's frame
-        J = right_jacobian(x)
-        return parameters, p, reference, carried, J, x_t
+        for node in self.rigid:
+            self.steps[node.chart_rotation] = _STEP
 
     def position(self, u):
         """Model coordinates q of chart displacement u."""
         q = self.q0.copy()
         q[self.additive] += u[self.additive_chart]
-        for entry in self.rotations:
-            parameters, rotation, chart, reference, p0, R0, _ = entry
-            q[rotation] = parameters.parameters(R0 @ exp_map(u[chart]), p0) - reference
+        for node in self.rigid:
+            node.position(q, u)
         return q
 
     def velocity(self, u, u_t):
         """Model velocity coordinates q' of chart displacement u and velocity u'."""
-        q_t = np.zeros(len(self.q0))
+        q_t = self.v0.copy()
         q_t[self.additive] = u_t[self.additive_chart]
-        for entry in self.rotations:
-            parameters, p, _, carried, J, x_t = self._rotation_state(u, u_t, entry)
-            q_t[entry[1]] = parameters.velocity_coordinates(p, carried + J @ x_t)
+        for node in self.rigid:
+            node.velocity(q_t, u, u_t)
         return q_t
 
     def acceleration(self, u, u_t, u_tt):
@@ -132,35 +184,23 @@ class NodeCharts:
         """
         q_tt = np.zeros(len(self.q0))
         q_tt[self.additive] = u_tt[self.additive_chart]
-        for entry in self.rotations:
-            parameters, p, _, carried, J, x_t = self._rotation_state(u, u_t, entry)
-            omega = carried + J @ x_t
-            alpha = -skew(J @ x_t) @ carried + J @ u_tt[entry[2]]
-            q_tt[entry[1]] = parameters.acceleration_coordinates(p, parameters.velocity_coordinates(p, omega), alpha)
+        for node in self.rigid:
+            node.acceleration(q_tt, u, u_t, u_tt)
         return q_tt
 
     def velocity_tangent(self, u):
         """dq'/du' (n x n_u) at chart displacement u."""
         T = np.zeros((len(self.q0), self.size))
         T[self.additive, self.additive_chart] = 1.0
-        for parameters, rotation, chart, reference, p0, R0, _ in self.rotations:
-            p = parameters.parameters(R0 @ exp_map(u[chart]), p0)
-            T[np.ix_(rotation, chart)] = parameters.velocity_tangent(p) @ right_jacobian(u[chart])
-        return T
-
-    def position_tangent(self):
-        """dq/du (n x n_u) at the operating point."""
-        T = np.zeros((len(self.q0), self.size))
-        T[self.additive, self.additive_chart] = 1.0
-        for parameters, rotation, chart, _, p0, _, _ in self.rotations:
-            T[np.ix_(rotation, chart)] = parameters.position_tangent(p0)
+        for node in self.rigid:
+            node.velocity_tangent(T, u)
         return T
 
     def position_rate(self, q, q_t):
         """dq/dt of the model's coordinates for velocity coordinates q' (they differ for Lie-group nodes)."""
         rate = np.array(q_t, dtype=float)
-        for parameters, rotation, _, reference, _, _, _ in self.rotations:
-            rate[rotation] = parameters.position_rate(reference + q[rotation], q_t[rotation])
+        for node in self.rigid:
+            node.position_rate(rate, q, q_t)
         return rate
 
     def operating_rates(self, accelerations):
@@ -168,9 +208,21 @@ class NodeCharts:
         u_t, u_tt = np.zeros(self.size), np.zeros(self.size)
         u_t[self.additive_chart] = self.v0[self.additive]
         u_tt[self.additive_chart] = accelerations[self.additive]
-        for parameters, rotation, chart, _, p0, _, _ in self.rotations:
-            u_tt[chart] = parameters.angular_acceleration(p0, self.v0[rotation], accelerations[rotation])
+        for node in self.rigid:
+            node.operating_rates(u_tt, accelerations, self.v0)
         return u_t, u_tt
+
+
+def _length_scale(mbs, positions):
+    """The model's size [m]: the largest distance of a node from the origin (1 if all are there)."""
+    size = 0.0
+    for node in range(mbs.systemData.NumberOfNodes()):
+        try:
+            position = mbs.GetNodeOutput(node, exu.OutputVariableType.Position, exu.ConfigurationType.Reference)
+        except Exception:  # nodes without a position (generic, data nodes) have no size
+            continue
+        size = max(size, float(np.linalg.norm(position)))
+    return size if size > 0 else 1.0
 
 
 def curvature(model, charts, q, q_t):
@@ -193,42 +245,31 @@ def curvature(model, charts, q, q_t):
     return value
 
 
-def independent_indices(charts, independent):
-    """Chart indices of the coordinates a user named as independent (indices, labels or their strings)."""
+def independent_indices(charts, independent, model_labels):
+    """Chart indices of the coordinates a user named as independent (global indices, labels or their strings)."""
     names = [str(label) for label in charts.labels]
     indices = []
     for item in independent:
-        if isinstance(item, str) or isinstance(item, CoordinateLabel) or isinstance(item, tuple):
-            name = str(item if isinstance(item, str) else CoordinateLabel(*item))
-        elif isinstance(item, (int, np.integer)) and not isinstance(item, bool):
-            if not 0 <= item < len(charts.q0):
-                raise ParameterError(f"linearize: independent coordinate {item} is not a global ODE2 index 0 ... {len(charts.q0) - 1}")
-            name = next((n for n, label in zip(names, charts.labels) if label in _model_labels_of(charts, item)), None)
-            if name is None:
-                raise ParameterError(_rotation_parameter_message(charts, item))
-        else:
+        if isinstance(item, (int, np.integer)) and not isinstance(item, bool):
+            if not 0 <= item < len(model_labels):
+                raise ParameterError(f"linearize: independent coordinate {item} is not a global ODE2 index 0 ... {len(model_labels) - 1}")
+            item = model_labels[item]
+        if isinstance(item, tuple):
+            item = CoordinateLabel(*item)
+        if not isinstance(item, (str, CoordinateLabel)):
             raise InputTypeError(
                 f"linearize: independent coordinates must be global ODE2 indices, CoordinateLabels or strings such as 'node1/q2', got {item!r}"
             )
+        name = str(item)
         if name not in names:
-            raise ParameterError(f"linearize: independent coordinate {name!r} does not exist; the coordinates are {', '.join(names)}")
+            node = name.split("/")[0]
+            own = [n for n in names if n.startswith(node + "/")]
+            hint = f"; node {node}'s are {', '.join(own)} (a 3-D rigid body's increments in its body frame)" if own else ""
+            raise ParameterError(f"linearize: independent coordinate {name!r} is not one of the linearization's coordinates{hint}")
         indices.append(names.index(name))
     if len(set(indices)) != len(indices):
         raise ParameterError(f"linearize: independent coordinates {[names[i] for i in indices]} name a coordinate twice")
     return sorted(indices)
-
-
-def _model_labels_of(charts, index):
-    """The chart labels of model coordinate ``index`` (empty for a rotation parameter)."""
-    position = np.flatnonzero(charts.additive == index)
-    return {charts.labels[charts.additive_chart[position[0]]]} if position.size else set()
-
-
-def _rotation_parameter_message(charts, index):
-    node = next(chart for _, rotation, chart, *_ in charts.rotations if index in rotation)
-    label = charts.labels[node[0]]
-    choices = ", ".join(f"'node{label.node}/{axis}'" for axis in _AXES)
-    return f"linearize: independent coordinate {index} is a rotation parameter of node {label.node}; name its body-frame rotation increments {choices}"
 
 
 class Partition:
@@ -237,7 +278,9 @@ class Partition:
     def __init__(self, model, charts, independent=None):
         self.model, self.charts = model, charts
         H = self._constraint_jacobian(np.zeros(charts.size))
-        scale = np.abs(H).max(initial=0.0)
+        # the scale of C_q and of the chart, not of H: rows that the chart satisfies identically (the
+        # Euler parameters' unit norm) are round-off in H and must not count
+        scale = np.abs(self.model.constraint_jacobian()).max(initial=0.0) * np.abs(charts.velocity_tangent(np.zeros(charts.size))).max(initial=0.0)
         if H.shape[0] and scale > 0:
             _, R, pivots = scipy.linalg.qr(H, pivoting=True, mode="economic")
             rank = int(np.sum(np.abs(np.diag(R)) > _RANK * scale))
@@ -248,7 +291,7 @@ class Partition:
         if independent is None:
             self.dependent = np.sort(pivots[:rank])
         else:
-            chosen = independent_indices(charts, independent)
+            chosen = independent_indices(charts, independent, coordinate_labels(model.mbs))
             self.dependent = np.setdiff1d(np.arange(charts.size), chosen)
             names = [str(charts.labels[i]) for i in chosen]
             if len(self.dependent) != rank:
@@ -317,8 +360,8 @@ class Partition:
         return q, q_t, q_tt, tangent @ basis
 
 
-def reduced_matrices(partition, operating_point, matrices):
-    """M, D, K in the independent coordinates, and dq/dy (the shapes' map to the model's coordinates).
+def reduced_matrices(partition, operating_point, matrices, errors):
+    """M, D, K in the independent coordinates, dq/dy (the shapes' map to the model's coordinates) and error estimates.
 
     Parameters
     ----------
@@ -328,6 +371,11 @@ def reduced_matrices(partition, operating_point, matrices):
     matrices : tuple
         (M, D, K_total, residual) at the operating point: Exudyn's mass matrix,
         -df/dq', -df/dq + d(M a0)/dq, and E0 = M a0 - f0.
+    errors : tuple
+        Error estimates (2-norms) of D and K_total.
+
+    The returned errors (of D_y and K_y) add those of D and K, carried through
+    the maps, and :data:`_MAP_ACCURACY` of the terms from the maps' numerical derivatives.
     """
     y_t0, y_tt0 = operating_point
     M, D, K, residual = matrices
@@ -350,7 +398,12 @@ def reduced_matrices(partition, operating_point, matrices):
     dq, dq_t, dq_tt, d_force = np.split(by_position, [n, 2 * n, 3 * n])
     dq_tt_by_velocity = _derivative(along_velocities, n_y, velocity_steps)
     partition.model.set_coordinates(q0)
+    inertial = T.T @ M @ dq_tt_by_velocity
+    curvature = d_force + T.T @ (D @ dq_t + M @ dq_tt)
     M_y = T.T @ M @ T
-    D_y = T.T @ (D @ T + M @ dq_tt_by_velocity)
-    K_y = d_force + T.T @ (K @ dq + D @ dq_t + M @ dq_tt)
-    return M_y, D_y, K_y, dq
+    D_y = T.T @ D @ T + inertial
+    K_y = T.T @ K @ dq + curvature
+    size = np.linalg.norm(T, 2) * max(np.linalg.norm(T, 2), np.linalg.norm(dq, 2))
+    error_D = size * errors[0] + _MAP_ACCURACY * np.linalg.norm(inertial, 2)
+    error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(curvature, 2)
+    return M_y, D_y, K_y, dq, (error_D, error_K)

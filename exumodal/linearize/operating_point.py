@@ -30,6 +30,8 @@ from .system import frozen_array
 
 # relative size (of the force scale ||K|| L) of unbalanced forces and velocity terms that count as balanced
 EQUILIBRIUM_TOLERANCE = 1e-10
+# relative error of the central differences of reaction and inertia forces (step 1e-6: round-off / step)
+_CENTRAL_DIFFERENCE_ACCURACY = 1e-9
 # a load user function whose forces change with the state by more than this fraction beyond what
 # Exudyn's Jacobian of it predicts reads coordinates Exudyn was not told of
 _UNSEEN = 1e-3
@@ -40,7 +42,8 @@ class State(NamedTuple):
     """An Exudyn system evaluated at one state: Exudyn's matrices, forces, consistent accelerations.
 
     ``K`` is -df/dq plus, where the accelerations are not negligible, d(M a)/dq;
-    ``K_constraints`` the stiffness of the preloaded constraints (d(C_q^T lambda)/dq).
+    ``K_constraints`` the stiffness of the preloaded constraints (d(C_q^T lambda)/dq);
+    ``errors`` estimates of the errors (2-norms) that numerical derivatives left in D and K.
     """
 
     coordinates: np.ndarray
@@ -54,6 +57,7 @@ class State(NamedTuple):
     forces: np.ndarray
     accelerations: np.ndarray
     multipliers: np.ndarray
+    errors: tuple
 
 
 def requested_state(mbs, at, static_settings=None):
@@ -119,11 +123,11 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
     """
     with initial_state(mbs, coordinates, velocities):
         accelerations, multipliers = _exudyn_accelerations(mbs, time)
-    K, D = extrapolated_jacobians(mbs, coordinates, velocities, time)
+    K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
     loads = user_function_loads(mbs)
     if loads:
         with without_load_user_functions(mbs, loads):
-            K_passive, D_passive = extrapolated_jacobians(mbs, coordinates, velocities, time)
+            K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
         unseen = load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
         if unseen > _UNSEEN:
             names = ", ".join(f"{i} ({mbs.GetLoad(i)['name'] or 'unnamed'})" for i in loads)
@@ -136,7 +140,7 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
                 stacklevel=3,
             )
         if not include_controllers:
-            K, D = K_passive, D_passive
+            K, D, (error_K, error_D) = K_passive, D_passive, passive_errors
     if not include_controllers:
         K_controllers, D_controllers = controller_matrices(mbs)
         K, D = K - K_controllers, D - D_controllers
@@ -146,9 +150,12 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
         M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
         accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
         K_constraints = constraint_stiffness(model, multipliers, coordinates) if G.shape[0] else np.zeros_like(K)
+        error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(K_constraints, 2)
         if not _negligible(accelerations, M, K + K_constraints, charts.length):
-            K = K + inertia_stiffness(model, coordinates, accelerations)
-    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers)
+            inertia = inertia_stiffness(model, coordinates, accelerations)
+            K = K + inertia
+            error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(inertia, 2)
+    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K))
 
 
 def equilibrium_residuals(state, length):

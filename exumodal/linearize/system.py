@@ -5,7 +5,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..checks import real_number
+from ..checks import nonnegative_number, real_number
 from ..errors import ParameterError
 
 
@@ -85,6 +85,10 @@ class LinearizedSystem:
         Whether the operating point is an equilibrium (at rest, forces
         balanced); default True. Away from an equilibrium the frozen modes
         depend on the coordinates M, D, K are written in.
+    uncertainty : float, optional
+        Relative accuracy of M, D, K (errors over their norms) where they come
+        from numerical derivatives; default 0: exact up to round-off. Error
+        bounds of the modes account for it.
     """
 
     M: np.ndarray
@@ -100,6 +104,7 @@ class LinearizedSystem:
     model_labels: tuple = ()
     accelerations: np.ndarray = None
     is_equilibrium: bool = True
+    uncertainty: float = 0.0
 
     def __post_init__(self):
         owner = "LinearizedSystem"
@@ -129,6 +134,7 @@ class LinearizedSystem:
         value = np.zeros(m) if self.multipliers is None else np.asarray(self.multipliers, dtype=float)
         put("multipliers", frozen_array(owner, "multipliers", value, (value.size,)))
         put("is_equilibrium", bool(self.is_equilibrium))
+        put("uncertainty", nonnegative_number(owner, "uncertainty", self.uncertainty))
 
     @property
     def size(self):
