@@ -23,10 +23,11 @@ from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
 from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state
 from .system import CoordinateLabel, LinearizedSystem
 
-def relative_uncertainty(matrices, errors):
-    """The largest error estimate relative to its matrix's 2-norm (0 where both vanish)."""
-    ratios = [error / np.linalg.norm(A, 2) if error else 0.0 for A, error in zip(matrices, errors)]
-    return float(max(ratios, default=0.0))
+def relative_uncertainty(M, D, K, errors):
+    """The error estimates (of D, K) relative to their matrices' scales (D's: max(||D||, sqrt(||M|| ||K||)))."""
+    norm_M, norm_D, norm_K = (np.linalg.norm(A) for A in (M, D, K))
+    scales = (max(norm_D, np.sqrt(norm_M * norm_K)), norm_K)
+    return float(max((error / scale if scale > 0 else 0.0 for error, scale in zip(errors, scales)), default=0.0))
 
 
 __all__ = ["CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
@@ -128,7 +129,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             K=state.K + state.K_constraints,
             labels=labels,
             constraint_jacobian=state.G,
-            uncertainty=relative_uncertainty((state.D, state.K + state.K_constraints), state.errors),
+            uncertainty=relative_uncertainty(state.M, state.D, state.K + state.K_constraints, state.errors),
             **common,
         )
         written_in = "the model's coordinates"
@@ -146,7 +147,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             labels=partition.labels,
             to_model=to_model,
             model_labels=labels,
-            uncertainty=relative_uncertainty((D, K), errors),
+            uncertainty=relative_uncertainty(M, D, K, errors),
             **common,
         )
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)

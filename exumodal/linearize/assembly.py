@@ -238,7 +238,7 @@ def extrapolated_jacobians(mbs, coordinates, velocities, time):
             model.set_state(coordinates, velocities, time)
             results.append(model.stiffness_and_damping())
     (K1, D1), (K2, D2) = results
-    errors = tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(a - b, 2) for a, b in ((K1, K2), (D1, D2)))
+    errors = tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(a - b) for a, b in ((K1, K2), (D1, D2)))
     return 2.0 * K2 - K1, 2.0 * D2 - D1, errors
 
 
@@ -306,30 +306,22 @@ def constraint_stiffness(model, multipliers, coordinates):
 
 
 def inertia_stiffness(model, coordinates, accelerations):
-    """d(M(q) a)/dq with the accelerations a fixed, for the coordinates whose mass matrix depends on q.
+    """d(M(q) a)/dq with the accelerations a fixed (zero where the mass matrix does not depend on q).
 
     Exudyn's Jacobians are those of the right-hand side; off an equilibrium (a != 0) the
-    configuration dependence of the mass matrix adds this term to the stiffness.
+    configuration dependence of the mass matrix adds this term to the stiffness. Whether M
+    depends on q at all is seen from one change of every coordinate: a constant mass matrix
+    (masses, ANCF elements, generic objects) costs nothing more.
     """
     n = len(coordinates)
-    columns = _configuration_dependent_columns(model, coordinates)
-    stiffness = np.zeros((n, n))
-    if columns.size:
-        stiffness[:, columns] = central_differences(model, coordinates, columns, lambda: model.mass_matrix() @ accelerations)
-    return stiffness
-
-
-def _configuration_dependent_columns(model, coordinates):
-    """Coordinates of the nodes of objects whose mass matrix changes with the configuration."""
-    mbs = model.mbs
-    constant = {"Mass1D", "MassPoint", "MassPoint2D", "Rotor1D", "GenericODE2", "ConnectorCoordinateSpringDamper"}
-    columns = set()
-    for item in range(mbs.systemData.NumberOfObjects()):
-        data = mbs.GetObject(item)
-        if data["objectType"] in constant:
-            continue
-        columns.update(int(i) for i in mbs.systemData.GetObjectLTGODE2(item))
-    return np.array(sorted(columns), dtype=int)
+    M = model.mass_matrix()
+    rng = np.random.default_rng(20261213)
+    model.set_coordinates(coordinates + 1e-3 * max(1.0, float(np.abs(coordinates).max(initial=0.0))) * rng.uniform(-1.0, 1.0, n))
+    constant = np.array_equal(model.mass_matrix(), M)
+    model.set_coordinates(coordinates)
+    if constant:
+        return np.zeros((n, n))
+    return central_differences(model, coordinates, range(n), lambda: model.mass_matrix() @ accelerations)
 
 
 def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_loads, loads):

@@ -403,7 +403,7 @@ def reduced_matrices(partition, operating_point, matrices, errors):
     M_y = T.T @ M @ T
     D_y = T.T @ D @ T + inertial
     K_y = T.T @ K @ dq + curvature
-    size = np.linalg.norm(T, 2) * max(np.linalg.norm(T, 2), np.linalg.norm(dq, 2))
-    error_D = size * errors[0] + _MAP_ACCURACY * np.linalg.norm(inertial, 2)
-    error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(curvature, 2)
+    size = np.linalg.norm(T) * max(np.linalg.norm(T), np.linalg.norm(dq))
+    error_D = size * errors[0] + _MAP_ACCURACY * np.linalg.norm(inertial)
+    error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(curvature)
     return M_y, D_y, K_y, dq, (error_D, error_K)

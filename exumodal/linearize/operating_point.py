@@ -94,14 +94,22 @@ def _exudyn_accelerations(mbs, time):
 
 
 def _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers):
-    """Exudyn's accelerations, or where they do not solve [M C^T; C 0][a; lambda] = [f; -gamma] (a singular M,
-    for which Exudyn returns zeros), the least-squares solution of that system."""
-    residual = M @ accelerations + G.T @ multipliers - forces
-    scale = np.linalg.norm(forces) + np.linalg.norm(M @ accelerations) + np.linalg.norm(G.T @ multipliers)
-    if np.linalg.norm(residual) <= 1e-9 * max(scale, np.finfo(float).tiny):
+    """Exudyn's accelerations and multipliers where they solve [M C^T; C 0][a; lambda] = [f; -gamma], else that system's
+    least-squares solution.
+
+    Exudyn returns zeros for a singular M, and its initial accelerations leave out
+    part of gamma = (d/dt C_q) q' at some joints (a revolute joint in 2-D at speed:
+    2e-4 in the accelerations' Jacobian).
+    """
+    gamma = curvature(model, charts, model.coordinates(), charts.v0)
+    residuals = (M @ accelerations + G.T @ multipliers - forces, G @ accelerations + gamma)
+    scales = (
+        np.linalg.norm(forces) + np.linalg.norm(M @ accelerations) + np.linalg.norm(G.T @ multipliers),
+        np.linalg.norm(G @ accelerations) + np.linalg.norm(gamma),
+    )
+    if all(np.linalg.norm(r) <= 1e-9 * max(scale, np.finfo(float).tiny) for r, scale in zip(residuals, scales)):
         return accelerations, multipliers
     n, m = M.shape[0], G.shape[0]
-    gamma = curvature(model, charts, model.coordinates(), charts.v0)
     system = np.block([[M, G.T], [G, np.zeros((m, m))]])
     solution = scipy.linalg.lstsq(system, np.concatenate([forces, -gamma]))[0]
     return solution[:n], solution[n:]
@@ -109,8 +117,8 @@ def _consistent_accelerations(model, charts, M, G, forces, accelerations, multip
 
 def _negligible(accelerations, M, K, length):
     """True if the accelerations are round-off of the model's scale omega^2 L (omega^2 = ||K|| / ||M||)."""
-    norm_M = np.linalg.norm(M, 2)
-    scale = np.linalg.norm(K, 2) / norm_M * length if norm_M > 0 else 0.0
+    norm_M = np.linalg.norm(M)
+    scale = np.linalg.norm(K) / norm_M * length if norm_M > 0 else 0.0
     return np.abs(accelerations).max(initial=0.0) <= 1e3 * _EPS * scale
 
 
@@ -150,11 +158,11 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
         M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
         accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
         K_constraints = constraint_stiffness(model, multipliers, coordinates) if G.shape[0] else np.zeros_like(K)
-        error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(K_constraints, 2)
+        error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(K_constraints)
         if not _negligible(accelerations, M, K + K_constraints, charts.length):
             inertia = inertia_stiffness(model, coordinates, accelerations)
             K = K + inertia
-            error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(inertia, 2)
+            error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(inertia)
     return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K))
 
 
@@ -167,7 +175,7 @@ def equilibrium_residuals(state, length):
     """
     basis = scipy.linalg.null_space(state.G) if state.G.shape[0] else np.eye(len(state.coordinates))
     M, D, K = (basis.T @ A @ basis for A in (state.M, state.D, state.K + state.K_constraints))
-    norms = [np.linalg.norm(A, 2) if A.size else 0.0 for A in (M, D, K)]
+    norms = [np.linalg.norm(A) if A.size else 0.0 for A in (M, D, K)]
     scale = norms[2] * length
     unbalanced = np.linalg.norm(basis.T @ state.forces)
     velocity_term = np.linalg.norm(state.velocities) * max(norms[1], np.sqrt(norms[0] * norms[2]))

@@ -1,0 +1,158 @@
+"""3-D rigid bodies: the modes do not depend on the rotation parameters or on the body frame (issue 8, items 1, 2, 5).
+
+Each model is built with Euler parameters, Tait-Bryan angles (Rxyz) and
+Exudyn's Lie-group rotation vector, and with its body frame turned three ways
+relative to the principal axes (tests/rigid_bodies.py). References:
+
+- physical pendulum (a bar 1 m x 20 mm x 20 mm, density 1000, hinged at its end,
+  gravity 9.81): omega = sqrt(m g d / I_pivot), I_pivot = m (L^2 + b^2) / 12 + m d^2,
+  d = L / 2: 3.83582177 rad/s;
+- compound double pendulum (bars 1 m and 0.7 m hinged end to end): the roots of
+  det(K - omega^2 M) with M = [[I1 + m2 L1^2, m2 L1 d2], [m2 L1 d2, I2]],
+  K = diag(g (m1 d1 + m2 L1), g m2 d2) (I about the pivot of bar 1, about the
+  centre of mass plus m2 d2^2 for bar 2): 2.911903 and 7.575315 rad/s;
+- a free hinge (the bar on a revolute joint, no load) at any angle: a free
+  rotation, a double zero, rigid and stable;
+- the torque-free box (principal inertias 0.025, 0.05, 0.065 kg m^2) spinning at
+  Omega = 10 rad/s about a principal axis a: Euler's equations linearized give
+  lambda^2 = -Omega^2 (I_a - I_b)(I_a - I_c) / (I_b I_c): nutation +-6.928203i
+  (major axis) and +-5.547002i (minor), a growing pair +-4.803845 (intermediate);
+  in the body frame's increments also the kinematic +-i Omega
+  (I (x'' + S x') + S I (x' + S x) - [I Omega]x (x' + S x) = 0, S = [Omega]x),
+  and the free translation, seen from the spinning frame, +-i Omega twice.
+"""
+
+import exudyn as exu
+import numpy as np
+import pytest
+import scipy.linalg
+from numpy.testing import assert_allclose
+from exudyn.rigidBodyUtilities import InertiaCuboid, RotationMatrixZ
+
+import exumodal
+from exumodal.identify import identify_modes
+from rigid_bodies import GRAVITY, NODE_TYPES, TURNS, physical_pendulum, spinning_box, turned_inertia
+
+PARAMETERIZATIONS = pytest.mark.parametrize("node_type", list(NODE_TYPES.values()), ids=list(NODE_TYPES))
+BODY_FRAMES = pytest.mark.parametrize("turn", list(TURNS.values()), ids=list(TURNS))
+
+
+@PARAMETERIZATIONS
+@BODY_FRAMES
+@pytest.mark.parametrize("include_controllers", [True, False], ids=["closed-loop", "classical"])
+def test_physical_pendulum(mbs, node_type, turn, include_controllers):
+    """Gravity on a centre of mass off the node keeps its stiffness, also in the classical (mechanics-only) analysis."""
+    _, omega = physical_pendulum(mbs, node_type=node_type, turn=turn)
+    assert_allclose(omega, 3.83582177, rtol=1e-8)
+    result = exumodal.modal_analysis(mbs, include_controllers=include_controllers)
+    assert result.kinds == ("oscillatory",) and result.is_equilibrium
+    assert_allclose(result.eigenvalues, [1j * omega], rtol=1e-8)
+
+
+def double_pendulum_frequencies(lengths, side=0.02, density=1000.0, gravity=GRAVITY):
+    """omega of the compound double pendulum (module docstring), by scipy's symmetric eigen-solver."""
+    (l1, l2), area = lengths, side**2
+    m1, m2 = density * l1 * area, density * l2 * area
+    i1 = m1 * (l1**2 + side**2) / 12 + m1 * (l1 / 2) ** 2
+    i2 = m2 * (l2**2 + side**2) / 12 + m2 * (l2 / 2) ** 2
+    M = np.array([[i1 + m2 * l1**2, m2 * l1 * l2 / 2], [m2 * l1 * l2 / 2, i2]])
+    K = np.diag([gravity * (m1 * l1 / 2 + m2 * l1), gravity * m2 * l2 / 2])
+    return np.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True))
+
+
+def double_pendulum(mbs, node_type, turn, lengths=(1.0, 0.7), side=0.02, density=1000.0):
+    """Two bars hanging end to end from revolute joints about z (the first at the origin), gravity -y."""
+    hang = RotationMatrixZ(-np.pi / 2)  # the bars' x axes point down
+    ground = mbs.CreateGround(show=False)
+    previous, top = ground, 0.0
+    for length in lengths:
+        bar = InertiaCuboid(density, [length, side, side])  # centre of mass at the node
+        body = mbs.CreateRigidBody(
+            inertia=turned_inertia(bar, turn),
+            referencePosition=[0.0, top - length / 2, 0.0],
+            referenceRotationMatrix=hang @ turn,
+            gravity=[0.0, -GRAVITY, 0.0],
+            nodeType=node_type,
+            show=False,
+        )
+        mbs.CreateRevoluteJoint(bodyNumbers=[previous, body], position=[0.0, top, 0.0], axis=[0.0, 0.0, 1.0], show=False)
+        previous, top = body, top - length
+
+
+@PARAMETERIZATIONS
+@BODY_FRAMES
+@pytest.mark.parametrize("include_controllers", [True, False], ids=["closed-loop", "classical"])
+def test_compound_double_pendulum(mbs, node_type, turn, include_controllers):
+    expected = double_pendulum_frequencies((1.0, 0.7))
+    assert_allclose(expected, [2.911903, 7.575315], rtol=1e-6)  # the issue's values
+    double_pendulum(mbs, node_type, turn)
+    result = exumodal.modal_analysis(mbs, include_controllers=include_controllers)
+    assert result.kinds == ("oscillatory",) * 2
+    assert_allclose(result.natural_frequencies, expected, rtol=1e-8)
+
+
+@PARAMETERIZATIONS
+@BODY_FRAMES
+@pytest.mark.parametrize("angle", [0.0, -np.pi / 2, 1.0], ids=["0", "-pi/2", "1rad"])
+def test_free_hinge_is_a_rigid_double_zero(mbs, node_type, turn, angle):
+    """No load: the hinge's free rotation, at any angle, is lambda = 0 twice, rigid and stable (not 'unstable')."""
+    physical_pendulum(mbs, node_type=node_type, turn=turn, gravity=0.0, hang=RotationMatrixZ(angle))
+    result = exumodal.modal_analysis(mbs)
+    assert result.kinds == ("rigid", "rigid")
+    assert result.is_stable
+    assert_allclose(result.eigenvalues, [0.0, 0.0], atol=0)
+
+
+@PARAMETERIZATIONS
+@BODY_FRAMES
+@pytest.mark.parametrize("axis", [2, 0, 1], ids=["major", "minor", "intermediate"])
+def test_torque_free_spin(mbs, node_type, turn, axis):
+    """Euler's nutation of a spinning box, from any rotation parameters and body frame."""
+    spin = 10.0
+    _, nutation = spinning_box(mbs, node_type=node_type, turn=turn, axis=axis, spin=spin)
+    assert_allclose(abs(nutation), {2: 6.928203, 0: 5.547002, 1: 4.803845}[axis], rtol=1e-6)  # the issue's values
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs)
+    assert not result.is_equilibrium
+    moving = result.eigenvalues[[kind != "rigid" for kind in result.kinds]]
+    # the free rotation about the spin axis and the free translation along it: two double zeros
+    assert result.kinds.count("rigid") == 4
+    # the rotation's, and the two translations across the spin axis: these two are a defective (double)
+    # eigenvalue, split by the numerical derivatives' errors to about the square root of them
+    kinematic = np.isclose(moving, 1j * spin, rtol=1e-5)
+    assert kinematic.sum() == 3
+    euler = moving[~kinematic]
+    if axis == 1:  # intermediate: a growing and a decaying real root
+        assert_allclose(np.sort(euler.real), [-nutation.real, nutation.real], rtol=1e-8)
+        assert not result.is_stable
+    else:
+        assert_allclose(euler, [nutation], rtol=1e-8)
+        assert result.is_stable
+
+
+def test_nutation_against_the_transient(mbs):
+    """The nutation frequency (major axis) is the frequency of the body-frame angular velocity in a transient.
+
+    A small transverse angular velocity (5e-4 of the spin: the nutation's own
+    nonlinear frequency shift, of that squared, stays below 1e-6) starts the nutation; the body-frame
+    components of omega then oscillate at omega_n = 6.928203 rad/s (Euler's
+    equations), identified by the matrix pencil method from the recorded
+    Euler parameters and their rates (omega = G(p) p'), which stay
+    undamped: the transient confirms nutation and stability.
+    """
+    from exudyn.rigidBodyUtilities import EulerParameters2GLocal
+
+    node_type, spin = NODE_TYPES["euler-parameters"], 10.0
+    body, nutation = spinning_box(mbs, node_type=node_type, turn=TURNS["tilted"], axis=2, spin=spin)
+    node = mbs.GetObject(body)["nodeNumber"]
+    velocities = np.array(mbs.GetNode(node)["initialVelocities"], dtype=float)
+    p0 = np.array(mbs.GetNode(node)["referenceCoordinates"][3:])
+    velocities[3:] += 0.25 * EulerParameters2GLocal(p0).T @ (TURNS["tilted"].T @ [0.005, 0.0, 0.0])
+    mbs.SetNodeParameter(node, "initialVelocities", list(velocities))
+    step = 2e-4  # the integrator's period error of the spin and its combinations with the nutation, (17 h)^2 / 12: 1e-7
+    history = exumodal.simulate(mbs, 2.0, step=step)
+    columns = [history.column(exumodal.CoordinateLabel(node, i)) for i in range(3, 7)]
+    reference = np.array(mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Reference))[columns]
+    omega = np.array([EulerParameters2GLocal(reference + p) @ p_t for p, p_t in zip(history.coordinates[:, columns], history.velocities[:, columns])])
+    identified = identify_modes(history.time, omega[:, :2], order=2)  # the transverse components: one pair
+    assert_allclose(identified.eigenvalues, [nutation], rtol=1e-6)
