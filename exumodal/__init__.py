@@ -12,10 +12,12 @@ from .errors import (
     RerunDisabledWarning,
     SimulationError,
 )
+from .identify import identify_modes, zero_crossing_period
 from .linearize import CoordinateLabel, LinearizedSystem, linearize
 from .results import ModalResult
 from .scripts import load_model
 from .transient import TimeHistory, simulate
+from .verify import verify
 
 __all__ = [
     "AccuracyWarning",
@@ -32,9 +34,12 @@ __all__ = [
     "SimulationError",
     "TimeHistory",
     "controllers_of",
+    "identify_modes",
     "linearize",
     "load_model",
     "modal_analysis",
     "simulate",
     "solve_modes",
+    "verify",
+    "zero_crossing_period",
 ]

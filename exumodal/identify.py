@@ -33,6 +33,9 @@ _POSITIONS = 500
 _COLUMNS = 100
 # the fewest samples identify_modes accepts in its window
 _MIN_SAMPLES = 16
+#: how identify_modes' AccuracyWarning on an undetermined model order ends: the advice in terms of its own
+#: arguments; a caller that does not offer them (verify, the command line) can replace it with its own
+ORDER_ADVICE = "identify_modes takes order= (the number of poles) or a larger rtol"
 
 
 @dataclass(frozen=True)
@@ -323,7 +326,8 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
         if order == len(s) - 1:  # centring the rows makes P singular
             warnings.warn(
                 f"{owner}: all {order} nonzero singular values are above rtol={rtol}: the data are noisier "
-                "than rtol or hold more poles than the Hankel matrix resolves; pass order= or a larger rtol",
+                "than rtol, change their load inside the window or hold more poles than the Hankel matrix "
+                f"resolves (modes the step hardly resolves); {ORDER_ADVICE}",
                 AccuracyWarning,
                 stacklevel=2,
             )

@@ -13,6 +13,12 @@ from .transient import simulate
 _EXCITED = 1e-6
 # a modal and an identified eigenvalue closer than this (relative) are the same mode
 _SAME_MODE = 1e-2
+#: Verification.agrees: the largest relative difference of the damped frequencies (of |lambda| for a real
+#: mode) of modal and transient; the trapezoidal rule's own error (omega h)^2 / 12 stays below it up to
+#: omega h = 0.11, i.e. with 57 steps per period
+FREQUENCY_TOLERANCE = 1e-3
+#: Verification.agrees: the largest difference of the damping ratios of modal and transient
+DAMPING_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -77,6 +83,25 @@ class Verification:
         """Largest |damping-ratio difference| over the compared modes."""
         errors = [abs(c.damping_error) for c in self.comparisons if c.damping_error is not None]
         return max(errors, default=None)
+
+    @property
+    def agrees(self):
+        """True if the transient confirms every compared mode.
+
+        Each compared mode was identified from the transient, with its damped
+        frequency (``|lambda|`` for a real mode) within
+        :data:`FREQUENCY_TOLERANCE` (relative) and its damping ratio within
+        :data:`DAMPING_TOLERANCE` of the modal one. A mode the transient did
+        not excite is not confirmed; with no mode compared, nothing is.
+        """
+
+        def confirmed(c):
+            if c.identified is None:
+                return False
+            frequency = c.frequency_error if c.frequency_error is not None else abs(c.identified) / abs(c.modal) - 1.0
+            return abs(frequency) <= FREQUENCY_TOLERANCE and abs(c.damping_error) <= DAMPING_TOLERANCE
+
+        return bool(self.comparisons) and all(confirmed(c) for c in self.comparisons)
 
     def table(self):
         """Return the comparison as a text table."""
