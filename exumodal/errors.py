@@ -41,3 +41,13 @@ class AccuracyWarning(UserWarning):
 
 class RerunDisabledWarning(UserWarning):
     """A Rerun file was asked for while ``RERUN=off`` disables writing it."""
+
+
+def one_line(message):
+    """The first paragraph of an error or warning message on one line, `` [...]`` if more follows.
+
+    Exudyn writes a trace of Python frames after a blank line; the whole
+    message stays in the exception (and its ``__cause__``).
+    """
+    first, *more = str(message).strip().split("\n\n", 1)
+    return " ".join(first.split()) + (" [...]" if more else "")

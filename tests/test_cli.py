@@ -1,19 +1,68 @@
-"""The exumodal command line, run as a user runs it: a separate process, any working directory."""
+"""The exumodal command line, run as a user runs it: the installed entry point, a separate process, any working directory.
+
+Its output is an interface: exit codes 0 done / 1 a check failed / 2 bad
+input, results on stdout (JSON only with --json), one line per error and per
+warning on stderr.
+"""
 
 import json
 import math
+import os
 import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
-from helpers import read_rrd, rrd_verifies
+from helpers import chain_matrices, companion_eigenvalues, read_rrd, rrd_verifies, upper_half
+from numpy.testing import assert_allclose
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+MODELS = ROOT / "models"
+TWO_MASS = str(EXAMPLES / "two_mass_noncollocated.py")
+#: the console script pip installed beside this interpreter
+EXUMODAL = Path(sys.executable).with_name("exumodal")
 
 
-def run(*arguments, cwd):
-    return subprocess.run([sys.executable, "-m", "exumodal", *arguments], cwd=cwd, capture_output=True, text=True, timeout=600)
+def run(*arguments, cwd, env=None):
+    assert EXUMODAL.is_file(), f"the exumodal entry point is not installed beside {sys.executable}"
+    return subprocess.run(
+        [str(EXUMODAL), *arguments], cwd=cwd, capture_output=True, text=True, timeout=600, env=None if env is None else {**os.environ, **env}
+    )
+
+
+def error_line(done):
+    """The one line an error gives on stderr (exit code 2, no traceback)."""
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    assert "Traceback" not in done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert lines[0].startswith("exumodal: error: ")
+    return lines[0]
+
+
+def script(tmp_path, text, name="model.py"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return str(path)
+
+
+def two_mass_eigenvalues(kp=40.0, kd=0.5):
+    """Independent: the hand-assembled matrices of examples/two_mass_noncollocated.py, PD terms in row 2, column 1."""
+    M, D, K = chain_matrices([1.0, 0.5], [100.0, 50.0], [0.4, 0.4])
+    K[1, 0] += kp
+    D[1, 0] += kd
+    return upper_half(companion_eigenvalues(M, D, K)), (M, D, K)
+
+
+def trapezoidal(eigenvalue, step):
+    """The eigenvalue a transient by the trapezoidal rule shows: its poles are z = (1 + lambda h / 2) / (1 - lambda h / 2)."""
+    return np.log((1 + eigenvalue * step / 2) / (1 - eigenvalue * step / 2)) / step
+
+
+# --- table1 ---------------------------------------------------------------------------------------------------
 
 
 def test_table1_json_reproduces_the_paper(tmp_path):
@@ -47,6 +96,7 @@ def test_table1_json_reproduces_the_paper(tmp_path):
     entities = {path.split("/")[2] for path in read_rrd(rrd)}
     assert entities == set(printed)
 
+
 def test_table1_text(tmp_path):
     done = run("table1", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
@@ -57,28 +107,136 @@ def test_table1_text(tmp_path):
 
 def test_table1_rrd_option(tmp_path):
     done = run("table1", "--rrd", "out/t.rrd", cwd=tmp_path)
-    assert done.returncode == 2 and "cannot write the Rerun file 'out/t.rrd'" in done.stderr
+    assert "cannot write the Rerun file 'out/t.rrd'" in error_line(done)
     (tmp_path / "out").mkdir()
     done = run("table1", "--rrd", "out/t.rrd", cwd=tmp_path)
     assert done.returncode == 0 and rrd_verifies(tmp_path / "out" / "t.rrd")
+    assert done.stderr == ""
 
 
-def test_verify_a_model_script(tmp_path):
-    done = run("verify", str(EXAMPLES / "two_mass_noncollocated.py"), "--t-end", "20", "--json", "--rrd", "two.rrd", cwd=tmp_path)
+def test_table1_with_rerun_off_says_so(tmp_path):
+    done = run("table1", cwd=tmp_path, env={"RERUN": "off"})
+    assert done.returncode == 0
+    assert "transients NOT written to table1.rrd: RERUN=off in the environment" in done.stdout
+    assert done.stderr.startswith("exumodal: RerunDisabledWarning: Rerun file 'table1.rrd': RERUN=off in the environment")
+    assert not (tmp_path / "table1.rrd").exists()
+
+
+# --- 1. exit codes --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "parameters, require_stable, code",
+    [([], True, 0), (["--param", "kd=2"], False, 0), (["--param", "kd=2"], True, 1)],
+    ids=["stable-required", "unstable-not-required", "unstable-required"],
+)
+def test_modes_require_stable(tmp_path, parameters, require_stable, code):
+    done = run("modes", TWO_MASS, *parameters, *(["--require-stable"] if require_stable else []), cwd=tmp_path)
+    assert done.returncode == code, done.stderr
+    kd = 2.0 if parameters else 0.5
+    expected, _ = two_mass_eigenvalues(kd=kd)
+    growing = [number for number, value in enumerate(expected, start=1) if value.real > 0]
+    assert (code == 1) == bool(growing and require_stable)
+    assert done.stdout.strip().endswith("UNSTABLE: at least one mode grows (Re lambda > 0)" if growing else "stable")
+    if code == 1:
+        assert done.stderr == f"exumodal: --require-stable: unstable, mode(s) {growing} grow (Re lambda > 0)\n"
+    else:
+        assert done.stderr == ""
+
+
+def test_verify_agrees_exit_0(tmp_path):
+    done = run("verify", TWO_MASS, "--t-end", "20", "--json", "--rrd", "two.rrd", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
-    assert len(report["modes"]) == 2 and report["period_s"] is None
-    for mode in report["modes"]:
-        assert abs(mode["frequency_error"]) < 1e-4 and abs(mode["damping_error"]) < 1e-3
-    assert rrd_verifies(tmp_path / "two.rrd")
+    assert report["agrees"] is True and report["period_s"] is None
+    expected, _ = two_mass_eigenvalues()
+    assert_allclose([complex(*mode["modal"]) for mode in report["modes"]], expected, rtol=1e-10)
+    # the transient's modes are the trapezoidal rule's image of the modal ones
+    assert_allclose([complex(*mode["transient"]) for mode in report["modes"]], trapezoidal(expected, 5e-4), rtol=1e-8)
+    assert rrd_verifies(tmp_path / "two.rrd") and report["rrd"] == "two.rrd"
 
 
-def test_modes_of_a_model_script(tmp_path):
-    done = run("modes", str(EXAMPLES / "two_mass_noncollocated.py"), "--param", "kd=2", "--json", cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
+def test_verify_disagreement_exit_1(tmp_path):
+    """At h = 0.01 s the trapezoidal rule's frequency error of mode 2 (omega h = 0.13) is 1.4e-3: above the 1e-3 agreement."""
+    done = run("verify", TWO_MASS, "--t-end", "20", "--step", "0.01", "--json", cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
     report = json.loads(done.stdout)
-    assert report["is_stable"] is False
-    assert [mode["kind"] for mode in report["modes"]].count("unstable") >= 1
+    assert report["agrees"] is False and report["frequency_tolerance"] == 1e-3
+    expected, _ = two_mass_eigenvalues()
+    transient = trapezoidal(expected, 0.01)
+    assert_allclose([mode["frequency_error"] for mode in report["modes"]], transient.imag / expected.imag - 1, rtol=1e-4)
+    assert abs(report["modes"][1]["frequency_error"]) > 1e-3 > abs(report["modes"][0]["frequency_error"])
+    assert done.stderr.startswith("exumodal: verify: modal and transient modes disagree (agreement is f_d within 0.001")
+    assert len(done.stderr.splitlines()) == 1
+    text = run("verify", TWO_MASS, "--t-end", "20", "--step", "0.01", cwd=tmp_path)
+    assert text.returncode == 1 and "\nDISAGREEMENT: see the rows" in text.stdout
+
+
+# --- 2. every error is one line -------------------------------------------------------------------------------
+
+SYNTAX_ERROR = "import exumodal\n\ndef build(mbs:\n    pass\n"
+USER_FUNCTION_RAISES = """\
+    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, Node1D, ObjectMass1D
+
+    def force(mbs, t, load):
+        if t >= 0.25:
+            raise ValueError(f"no force at t = {t:g}")
+        return 0.0
+
+    def build(mbs, *, start=0.0):
+        node = mbs.AddNode(Node1D(referenceCoordinates=[0.0], initialVelocities=[1.0]))
+        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=1.0))
+        marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+        mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=lambda mbs, t, load: force(mbs, t + start, load)))
+    """
+RAISES = """\
+    def build(mbs, *, k=1.0):
+        if k > 0:
+            raise ValueError(f"k = {k}: the part is not made")
+    """
+
+
+@pytest.mark.parametrize(
+    "make, arguments, message",
+    [
+        (lambda tmp: script(tmp, SYNTAX_ERROR), [], "load_model: {script}, line 3: SyntaxError: '(' was never closed"),
+        (lambda tmp: script(tmp, RAISES), ["--param", "k=2"], "build: {script}, line 3: ValueError: k = 2: the part is not made"),
+        (lambda tmp: script(tmp, "import no_such_module\n"), [], "load_model: {script}, line 1: ModuleNotFoundError: No module named 'no_such_module'"),
+        (lambda tmp: TWO_MASS, ["--param", "m1=-1"], "build: {script}, line 28: ExudynValueError: parameter ObjectMass1D.mass may not be negative"),
+        (
+            lambda tmp: script(tmp, USER_FUNCTION_RAISES),
+            ["--param", "start=1"],
+            "exudyn.ModelError: Error in Python USER FUNCTION 'LoadCoordinate::loadVectorUserFunction': "
+            "ValueError: no force at t = 1 [...] [{script}, line 5]",
+        ),
+        (lambda tmp: script(tmp, "def build(mbs):\n    pass\n", "model.txt"), [], "load_model: model script '{script}' is not a Python file (.py)"),
+        (lambda tmp: str(tmp), [], "load_model: model script '{script}' is a directory, not a Python file"),
+        (lambda tmp: "missing.py", [], "load_model: model script 'missing.py' does not exist"),
+        (lambda tmp: str(EXAMPLES / "active_mass.py"), [], "load_model: model script '{script}' does not define its builder build(mbs, **parameters)"),
+    ],
+    ids=["syntax-error", "raises", "import-error", "exudyn-rejects", "user-function", "not-python", "directory", "missing", "no-builder"],
+)
+def test_model_errors_are_one_line_with_file_and_line(tmp_path, make, arguments, message):
+    path = make(tmp_path)
+    done = run("modes", path, *arguments, cwd=tmp_path)
+    assert error_line(done).startswith("exumodal: error: " + message.format(script=path))
+    assert done.stdout == ""
+
+
+def test_a_transient_that_fails_in_the_model_names_its_line(tmp_path):
+    path = script(tmp_path, USER_FUNCTION_RAISES)
+    line = error_line(run("verify", path, "--t-end", "1", cwd=tmp_path))
+    assert line.startswith("exumodal: error: simulate: at t = 0.25")
+    assert line.endswith(f"ValueError: no force at t = 0.25) [{path}, line 5]")
+
+
+def test_traceback_option_shows_the_whole_thing(tmp_path):
+    path = script(tmp_path, RAISES)
+    done = run("modes", path, "--traceback", cwd=tmp_path)
+    assert done.returncode == 2
+    assert "Traceback (most recent call last)" in done.stderr
+    assert f'File "{path}", line 3, in build' in done.stderr
+    assert done.stderr.strip().splitlines()[-1] == f"exumodal: error: build: {path}, line 3: ValueError: k = 1.0: the part is not made"
 
 
 @pytest.mark.parametrize(
@@ -86,30 +244,220 @@ def test_modes_of_a_model_script(tmp_path):
     [
         (["bogus"], "invalid choice: 'bogus'"),
         (["modes"], "the following arguments are required: script"),
-        (["modes", "missing.py"], "model script 'missing.py' does not exist"),
-        (["modes", str(EXAMPLES / "two_mass_noncollocated.py"), "--param", "kx=1"], "the builder has no parameter 'kx'"),
-        (["modes", str(EXAMPLES / "two_mass_noncollocated.py"), "--param", "kp"], "--param must be NAME=VALUE, got 'kp'"),
-        (["modes", str(EXAMPLES / "two_mass_noncollocated.py"), "--param", "kp=nan"], "kp must be a real number"),
-        (["modes", str(EXAMPLES / "two_mass_noncollocated.py"), "--n-modes", "0"], "--n-modes: N must be >= 1, got 0"),
-        (["modes", str(EXAMPLES / "two_mass_noncollocated.py"), "--n-modes", "9"], "n_modes=9 exceeds the 2 modes"),
-        (["modes", str(EXAMPLES / "active_mass.py")], "does not define its builder build"),
+        (["modes", TWO_MASS, "--param", "kx=1"], "--param kx: the builder has no parameter 'kx'; it takes m1, m2, k1, k2, c, kp, kd, force"),
+        (["modes", TWO_MASS, "--param", "kp"], "--param must be NAME=VALUE, got 'kp'"),
+        (["modes", TWO_MASS, "--n-modes", "0"], "--n-modes: N must be >= 1, got 0"),
+        (["modes", TWO_MASS, "--n-modes", "9"], "n_modes=9 exceeds the 2 modes"),
+        (["modes", TWO_MASS, "--at", "final"], "argument --at: invalid choice: 'final'"),
+        (["verify", TWO_MASS, "--t-end", "-1"], "--t-end: T must be > 0, got -1.0"),
+        (["verify", TWO_MASS, "--t-end", "1", "--t-start", "2"], "--t-start: T must be in [0, --t-end=1.0), got 2.0"),
+        (["verify", TWO_MASS, "--spectral-radius", "1.5"], "--spectral-radius: R must be in [0, 1], got 1.5"),
+        (["verify", TWO_MASS, "--t-end", "1", "--channel", "node9/q0"], "no coordinate 'node9/q0'; it has node1/q0, node2/q0"),
     ],
-    ids=["command", "no-script", "missing-script", "unknown-parameter", "no-value", "nan-gain", "zero-modes", "too-many-modes", "no-builder"],
+    ids=["command", "no-script", "unknown-parameter", "no-value", "zero-modes", "too-many-modes", "bad-at", "negative-t-end", "late-t-start", "spectral-radius", "unknown-channel"],
 )
 def test_bad_arguments_give_one_line_and_exit_2(tmp_path, arguments, message):
-    done = run(*arguments, cwd=tmp_path)
-    assert done.returncode == 2
-    assert "Traceback" not in done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
-    assert message in done.stderr
+    assert message in error_line(run(*arguments, cwd=tmp_path))
 
 
-def test_table1_with_rerun_off_says_so(tmp_path):
-    import os
+def test_other_errors_name_their_kind():
+    """An error that is not exumodal's (a bug, or an Exudyn error that exumodal does not translate): its kind, and where to look."""
+    from exumodal.cli import _error_message
 
-    done = subprocess.run(
-        [sys.executable, "-m", "exumodal", "table1"], cwd=tmp_path, capture_output=True, text=True, timeout=600, env={**os.environ, "RERUN": "off"}
+    assert _error_message(ZeroDivisionError("division by zero"), None) == "ZeroDivisionError: division by zero (--traceback shows where)"
+    assert _error_message(np.linalg.LinAlgError("Singular matrix"), None) == "numpy.LinAlgError: Singular matrix (--traceback shows where)"
+
+
+# --- 3. builders ----------------------------------------------------------------------------------------------
+
+ONE_DOF_BUILDERS = {
+    "positional-or-keyword": "def build(mbs, k=100.0, c=0.0):\n    return one_dof.build(mbs, k=k, c=c)\n",
+    "var-keyword": "def build(mbs, **parameters):\n    return one_dof.build(mbs, **parameters)\n",
+    "keyword-only": "def build(mbs, *, k=100.0, c=0.0):\n    return one_dof.build(mbs, k=k, c=c)\n",
+}
+
+
+@pytest.mark.parametrize("kind", list(ONE_DOF_BUILDERS), ids=list(ONE_DOF_BUILDERS))
+def test_builders_of_every_kind_take_param(tmp_path, kind):
+    """m = 1 kg, k = 400 N/m (an int), c = 2.5 N s/m: lambda = -c / 2 + i sqrt(k - c^2 / 4)."""
+    path = script(tmp_path, "from exumodal.models import one_dof\n\n" + ONE_DOF_BUILDERS[kind])
+    done = run("modes", path, "--param", "k=400", "--param", "c=2.5", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (mode,) = json.loads(done.stdout)["modes"]
+    assert_allclose(complex(*mode["eigenvalue"]), complex(-1.25, math.sqrt(400 - 1.25**2)), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "model, value, message",
+    [
+        (MODELS / "one_dof.py", "kp=nan", "ParameterError: one_dof.build: kp must be finite, got nan"),
+        (MODELS / "one_dof.py", "force=-inf", "ParameterError: one_dof.build: force must be finite, got -inf"),
+        (MODELS / "one_dof.py", "k=stiff", "InputTypeError: one_dof.build: k must be a real number, got 'stiff' (str)"),
+        (EXAMPLES / "two_mass_noncollocated.py", "kd=inf", "ParameterError: PDController: kd must be finite, got inf"),
+        (MODELS / "chain.py", "n=2.5", "InputTypeError: chain.build: n must be an integer, got 2.5 (float)"),
+    ],
+    ids=["nan", "minus-inf", "word", "inf-in-controller", "float-for-int"],
+)
+def test_param_values_are_parsed_then_checked_by_the_builder(tmp_path, model, value, message):
+    line = error_line(run("modes", str(model), "--param", value, cwd=tmp_path))
+    assert line.startswith(f"exumodal: error: build: {model}, line ") and line.endswith(message)
+
+
+def test_param_lists_and_ints(tmp_path):
+    """models/chain.py with n=3 (an int) and one mass per element (a list): the hand-assembled chain's eigenvalues."""
+    masses = [1.0, 2.0, 0.5]
+    done = run("modes", str(MODELS / "chain.py"), "--param", "n=3", "--param", f"mass={masses}", "--param", "damping=0.1", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    eigenvalues = [complex(*mode["eigenvalue"]) for mode in json.loads(done.stdout)["modes"]]
+    expected = upper_half(companion_eigenvalues(*chain_matrices(masses, [100.0] * 3, [0.1] * 3)))
+    assert_allclose(eigenvalues, expected[np.argsort(np.abs(expected))], rtol=1e-10)
+
+
+# --- 4. never destroy a user's file ---------------------------------------------------------------------------
+
+
+def test_rrd_refuses_to_replace_a_file_that_is_not_a_rerun_file(tmp_path):
+    victim = tmp_path / "victim.py"
+    victim.write_text(Path(TWO_MASS).read_text())
+    done = run("verify", str(victim), "--t-end", "1", "--rrd", str(victim), cwd=tmp_path)
+    assert f"--rrd: '{victim}' exists and is not a Rerun file: not replaced (--force replaces it)" in error_line(done)
+    assert victim.read_text() == Path(TWO_MASS).read_text()
+    done = run("table1", "--rrd", str(victim), cwd=tmp_path)
+    assert "is not a Rerun file: not replaced" in error_line(done)
+    assert victim.read_text() == Path(TWO_MASS).read_text()
+
+
+def test_rrd_force_replaces_and_says_so(tmp_path):
+    notes = tmp_path / "notes.rrd"
+    notes.write_text("my notes")
+    done = run("verify", TWO_MASS, "--t-end", "1", "--rrd", "notes.rrd", "--force", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == "exumodal: replacing 'notes.rrd', which is not a Rerun file (--force)\n"
+    assert rrd_verifies(notes)
+
+
+def test_rrd_replacing_a_rerun_file_is_said(tmp_path):
+    first = run("verify", TWO_MASS, "--t-end", "0.5", "--rrd", "two.rrd", cwd=tmp_path)
+    assert first.returncode == 0 and first.stderr == ""
+    assert (tmp_path / "two.rrd").read_bytes()[:4] == b"RRF2"  # what rerun-sdk 0.41 writes
+    second = run("verify", TWO_MASS, "--t-end", "1", "--rrd", "two.rrd", cwd=tmp_path)
+    assert second.returncode == 0 and second.stderr == "exumodal: replacing the Rerun file 'two.rrd'\n"
+    times, _ = read_rrd(tmp_path / "two.rrd")["/model/coordinates/node1/q0"]
+    assert_allclose(times.max(), 1.0, rtol=1e-12)  # the second run's, not the first's
+
+
+# --- 5. modes --at, --json; verify --t-start, --channel, --spectral-radius -------------------------------------
+
+PRINTS = """\
+    from exumodal.models import one_dof
+
+    print("loading the model")
+
+    def build(mbs, **parameters):
+        print("building", parameters)
+        return one_dof.build(mbs, **parameters)
+    """
+
+
+@pytest.mark.parametrize("at, position", [("initial", 0.0), ("static", 10.0 / 400.0)], ids=["initial", "static"])
+def test_modes_json_operating_point_and_clean_stdout(tmp_path, at, position):
+    """A 1-DOF mass on k = 400 N/m under F = 10 N: its static equilibrium is F / k; the script's prints go to stderr."""
+    done = run("modes", script(tmp_path, PRINTS), "--param", "k=400", "--at", at, "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["labels"] == ["node0/q0"]
+    point = report["operating_point"]
+    assert point["at"] == at and point["time"] == 0.0 and point["velocities"] == [0.0]
+    assert_allclose(point["coordinates"], [position], rtol=1e-10, atol=1e-15)
+    assert done.stderr == "loading the model\nbuilding {'k': 400}\n"
+
+
+def test_modes_json_shapes(tmp_path):
+    """Shapes of the two-mass example against numpy's eigenvectors of the hand-assembled state matrix, scaled alike."""
+    done = run("modes", TWO_MASS, "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["labels"] == ["node1/q0", "node2/q0"]  # node 0 is the ground
+    _, (M, D, K) = two_mass_eigenvalues()
+    state = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    values, vectors = np.linalg.eig(state)
+    for mode in report["modes"]:
+        eigenvalue = complex(*mode["eigenvalue"])
+        expected = vectors[:2, np.argmin(np.abs(values - eigenvalue))]
+        expected = expected / expected[np.argmax(np.abs(expected))]  # largest entry 1, as exumodal scales
+        assert_allclose([complex(*entry) for entry in mode["shape"]], expected, rtol=1e-9)
+
+
+STEP_LOAD = """\
+    \"\"\"1 kg on 100 N/m and 0.5 N s/m, released from 0.1 m; a force of 10 N is switched on at t = 1 s.\"\"\"
+    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
+
+    def build(mbs):
+        node = mbs.AddNode(Node1D(referenceCoordinates=[0.0], initialCoordinates=[0.1]))
+        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=1.0))
+        marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+        ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, marker], stiffness=100.0, damping=0.5))
+        mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=lambda mbs, t, load: 10.0 if t >= 1.0 else 0.0))
+    """
+
+
+def test_verify_t_start_after_a_load_change(tmp_path):
+    """omega_d = sqrt(k / m - (c / 2 m)^2): the zero-crossing period is right only from after the load step on."""
+    path = script(tmp_path, STEP_LOAD)
+    period = 2 * math.pi / math.sqrt(100.0 - 0.25**2)
+    after = run("verify", path, "--t-end", "3", "--t-start", "1.0", "--json", cwd=tmp_path)
+    assert after.returncode == 0 and after.stderr == ""
+    assert_allclose(json.loads(after.stdout)["period_s"], period, rtol=1e-5)
+    whole = run("verify", path, "--t-end", "3", "--json", cwd=tmp_path)
+    assert abs(json.loads(whole.stdout)["period_s"] / period - 1) > 1e-3  # the load step is inside the window
+    # 6. warnings: one clean line each, advice in the command line's options
+    (warning,) = whole.stderr.splitlines()
+    assert warning.startswith("exumodal: AccuracyWarning: identify_modes: all ")
+    assert "(--t-start)" in warning and "(--channel)" in warning and "order=" not in warning
+    assert ".py:" not in warning and "warnings.warn" not in warning
+
+
+def test_verify_channel(tmp_path):
+    """Both modes of the two-mass example are identified from the velocity of mass 2 alone."""
+    done = run("verify", TWO_MASS, "--t-end", "20", "--channel", "node2/q0", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    expected, _ = two_mass_eigenvalues()
+    assert_allclose([complex(*mode["transient"]) for mode in report["modes"]], trapezoidal(expected, 5e-4), rtol=1e-8)
+
+
+def test_verify_spectral_radius_adds_numerical_damping(tmp_path):
+    """An undamped 1-DOF oscillator (omega = 10 rad/s) at h = 0.02 s: generalized-alpha with spectral radius 1
+    (the trapezoidal rule) keeps zeta = 0 and shows omega_d = (2 / h) atan(omega h / 2); below 1 it damps, more so
+    the smaller the radius."""
+    zeta, frequency_error = {}, {}
+    for radius in ("1", "0.8", "0.5"):
+        done = run("verify", str(MODELS / "one_dof.py"), "--step", "0.02", "--t-end", "20", "--spectral-radius", radius, "--json", cwd=tmp_path)
+        (mode,) = json.loads(done.stdout)["modes"]
+        zeta[radius], frequency_error[radius] = mode["damping_error"], mode["frequency_error"]
+    assert_allclose(zeta["1"], 0.0, atol=1e-12)
+    assert_allclose(frequency_error["1"], (2 / 0.02) * math.atan(10 * 0.02 / 2) / 10 - 1, rtol=1e-6)
+    assert 0.0 < zeta["0.8"] < zeta["0.5"]
+
+
+# --- 6. warnings ----------------------------------------------------------------------------------------------
+
+
+def test_warnings_are_one_line_each(tmp_path):
+    path = script(
+        tmp_path,
+        """\
+        import warnings
+        import exumodal
+        from exumodal.models import one_dof
+
+        def build(mbs):
+            warnings.warn("this model is\\n  approximate", exumodal.AccuracyWarning)
+            warnings.warn("so is this one", UserWarning)
+            return one_dof.build(mbs)
+        """,
     )
+    done = run("modes", path, cwd=tmp_path)
     assert done.returncode == 0
-    assert "transients NOT written to table1.rrd: RERUN=off in the environment" in done.stdout
-    assert "RerunDisabledWarning" in done.stderr and not (tmp_path / "table1.rrd").exists()
+    assert done.stderr == "exumodal: AccuracyWarning: this model is approximate\nexumodal: UserWarning: so is this one\n"
