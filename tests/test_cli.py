@@ -172,6 +172,26 @@ def test_verify_disagreement_exit_1(tmp_path):
     assert text.returncode == 1 and "\nDISAGREEMENT: see the rows" in text.stdout
 
 
+def test_verify_a_mode_the_transient_does_not_excite_is_not_confirmed(tmp_path):
+    """Two uncoupled masses on springs (sqrt(100) and sqrt(400) rad/s); only the first is pushed: the second mode is not seen."""
+    path = script(
+        tmp_path,
+        """\
+        from exumodal.models import one_dof
+
+        def build(mbs):
+            one_dof.build(mbs, k=100.0, force=10.0)
+            one_dof.build(mbs, k=400.0, force=0.0)
+        """,
+    )
+    done = run("verify", path, "--t-end", "2", "--json", cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
+    report = json.loads(done.stdout)
+    assert_allclose([mode["modal"][1] for mode in report["modes"]], [10.0, 20.0], rtol=1e-12)
+    assert report["modes"][0]["transient"] is not None and report["modes"][1]["transient"] is None
+    assert report["agrees"] is False
+
+
 # --- 2. every error is one line -------------------------------------------------------------------------------
 
 SYNTAX_ERROR = "import exumodal\n\ndef build(mbs:\n    pass\n"
