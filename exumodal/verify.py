@@ -15,7 +15,7 @@ _EXCITED = 1e-6
 _SAME_MODE = 1e-2
 #: Verification.agrees: the largest relative difference of the damped frequencies (of |lambda| for a real
 #: mode) of modal and transient; the trapezoidal rule's own error (omega h)^2 / 12 stays below it up to
-#: omega h = 0.11, i.e. with 57 steps per period
+#: omega h = 0.109, i.e. with 58 steps per period or more
 FREQUENCY_TOLERANCE = 1e-3
 #: Verification.agrees: the largest difference of the damping ratios of modal and transient
 DAMPING_TOLERANCE = 1e-3
