@@ -15,8 +15,9 @@ def main():
     mbs = container.AddSystem()
     one_dof.build(mbs, m=1.0, k=0.0, kp=44.0)
 
-    closed_loop = exumodal.modal_analysis(mbs)
-    mechanics_only = exumodal.modal_analysis(mbs, include_controllers=False)
+    # about the static equilibrium under the force F (the initial state, at rest, is not one)
+    closed_loop = exumodal.modal_analysis(mbs, at="static")
+    mechanics_only = exumodal.modal_analysis(mbs, include_controllers=False, at="static")
     print("closed loop (controller included):")
     print(closed_loop.table())
     print("\nmechanics only (classical):")

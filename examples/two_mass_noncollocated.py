@@ -40,4 +40,4 @@ if __name__ == "__main__":
     container = exu.SystemContainer()
     mbs = container.AddSystem()
     build(mbs)
-    print(exumodal.modal_analysis(mbs).table())
+    print(exumodal.modal_analysis(mbs, at="static").table())  # about the static equilibrium under the force

@@ -305,20 +305,26 @@ def _parser():
     table1.add_argument("--rrd", default="table1.rrd", metavar="PATH", help="Rerun file of the six transients (default: table1.rrd)")
     table1.set_defaults(run=_table1)
 
-    def script_command(name, help, parents):
+    def script_command(name, help, parents, at):
         command = commands.add_parser(name, help=help, parents=[common, *parents])
         command.add_argument("script", help="a Python file defining build(mbs, **parameters)")
         command.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="a builder parameter (repeatable), e.g. kp=40, sensor=tip, gain=nan")
-        command.add_argument("--at", choices=["initial", "static"], default="initial", help="operating point of the linearization: the initial state (default) or the static equilibrium")
+        command.add_argument(
+            "--at",
+            choices=["initial", "static"],
+            default=at,
+            help=f"operating point of the linearization: the initial state or the static equilibrium (default {at})",
+        )
         return command
 
-    modes = script_command("modes", "print the modal table of a model script", [])
+    modes = script_command("modes", "print the modal table of a model script", [], at="initial")
     modes.add_argument("--n-modes", type=int, metavar="N", help="only the N modes of lowest natural frequency")
     modes.add_argument("--classical", action="store_true", help="mechanics only: leave the controllers out")
     modes.add_argument("--require-stable", action="store_true", help="exit with code 1 if a mode grows (Re lambda > 0)")
     modes.set_defaults(run=_modes)
 
-    check = script_command("verify", "compare the modal table of a model script with its transient", [rrd_safety])
+    # the transient oscillates about the static equilibrium under the model's loads
+    check = script_command("verify", "compare the modal table of a model script with its transient", [rrd_safety], at="static")
     check.add_argument("--t-end", type=float, default=10.0, metavar="T", help="duration of the transient [s] (default 10)")
     check.add_argument("--step", type=float, default=5e-4, metavar="H", help="time step [s] (default 5e-4)")
     check.add_argument("--t-start", type=float, metavar="T", help="identify from this time on [s], after the loads have stopped changing (default: from the first motion)")

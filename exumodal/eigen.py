@@ -128,8 +128,13 @@ def _normalized(shapes):
     return shapes / largest
 
 
-def _orthogonalize_repeated(eigenvalues, kinds, shapes, M):
-    """Make the shapes of each repeated oscillatory eigenvalue orthogonal in M (modified Gram-Schmidt)."""
+def _orthogonalize_repeated(eigenvalues, kinds, shapes, pencil):
+    """Make the shapes of each repeated oscillatory eigenvalue orthogonal in M (modified Gram-Schmidt).
+
+    Only where that keeps them eigenvectors: the copies of a defective (Jordan)
+    eigenvalue have nearly parallel shapes, whose differences are not shapes.
+    """
+    M = pencil.M
     shapes = shapes.copy()
     start = 0
     while start < len(eigenvalues):
@@ -142,18 +147,16 @@ def _orthogonalize_repeated(eigenvalues, kinds, shapes, M):
             stop += 1
         if stop - start > 1:
             block = shapes[:, start:stop]
-            gram = block.conj().T @ M @ block
-            try:
-                scipy.linalg.cholesky(gram, lower=True)  # positive definite: independent shapes, M > 0 on them
-            except np.linalg.LinAlgError:
-                pass  # defective or massless: no M-orthogonal basis exists
-            else:
-                basis = []
-                for column in block.T:
-                    for other in basis:
-                        column = column - (other.conj() @ M @ column) / (other.conj() @ M @ other) * other
-                    basis.append(column)
-                shapes[:, start:stop] = np.array(basis).T
+            basis = []
+            for column in block.T:
+                for other in basis:
+                    column = column - (other.conj() @ M @ column) / (other.conj() @ M @ other) * other
+                basis.append(column)
+            orthogonal = np.array(basis).T
+            values = eigenvalues[start:stop]
+            before, after = pencil.backward_errors(values, block), pencil.backward_errors(values, orthogonal)
+            if np.all(np.isfinite(after)) and after.max() <= max(1e3 * before.max(), 1e-12):
+                shapes[:, start:stop] = orthogonal
         start = stop
     return shapes
 
@@ -254,7 +257,7 @@ def solve_modes(lin, n_modes=None):
             raise ParameterError(f"solve_modes: n_modes={n_modes} exceeds the {len(eigenvalues)} modes of this system")
         order = order[:n_modes]
     eigenvalues, shapes, kinds, bounds, conditions = eigenvalues[order], shapes[:, order], tuple(str(kind) for kind in kinds[order]), bounds[order], conditions[order]
-    shapes = _orthogonalize_repeated(eigenvalues, kinds, shapes, pencil.M)
+    shapes = _orthogonalize_repeated(eigenvalues, kinds, shapes, pencil)
     errors = pencil.backward_errors(eigenvalues, shapes)
     shapes = _normalized(lin.to_model @ (basis @ shapes))
     unreliable = np.flatnonzero(errors > _RELIABLE)

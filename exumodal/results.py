@@ -135,7 +135,7 @@ class ModalResult(Frequencies):
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
                 f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"
             )
-        rows.append("stable" if self.is_stable else "UNSTABLE: at least one mode grows (Re lambda > 0)")
         if not self.is_equilibrium:
             rows.append("operating point NOT an equilibrium: frozen modes, which depend on the coordinates (see linearize)")
+        rows.append("stable" if self.is_stable else "UNSTABLE: at least one mode grows (Re lambda > 0)")
         return "\n".join(rows)

@@ -163,7 +163,7 @@ def compare(modal, identified, step):
     return tuple(comparisons)
 
 
-def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at="initial", t_start=None, channels=None, **simulate_kwargs):
+def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at="static", t_start=None, channels=None, **simulate_kwargs):
     """Run a modal analysis and a transient of the same model and compare their modes.
 
     The transient starts from the model's initial state under its loads; it

@@ -46,7 +46,7 @@ def physical_pendulum(mbs, *, node_type, turn, length=1.0, side=0.02, density=10
         show=False,
     )
     ground = mbs.CreateGround(show=False)
-    mbs.CreateRevoluteJoint(bodyNumbers=[ground, body], position=[0.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0], show=False)
+    mbs.CreateRevoluteJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0], show=False)
     mass, distance = bar.Mass(), length / 2
     pivot = mass * (length**2 + side**2) / 12.0 + mass * distance**2
     return body, np.sqrt(mass * gravity * distance / pivot)

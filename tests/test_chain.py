@@ -34,7 +34,7 @@ def test_chain_matches_dense_solve(mbs, controllers):
         row, column = control.get("actuator", control["sensor"]), control["sensor"]
         K[row, column] += control["kp"]
         D[row, column] += control.get("kd", 0.0)
-    result = exumodal.modal_analysis(mbs)
+    result = exumodal.modal_analysis(mbs, at="static")
     expected = upper_half(companion_eigenvalues(M, D, K))
     assert len(result) == 5 and all(kind in ("oscillatory", "unstable") for kind in result.kinds)
     assert_allclose(np.sort_complex(result.eigenvalues), expected, rtol=1e-8)
@@ -46,7 +46,7 @@ def test_scalar_parameters_apply_to_every_element(mbs):
     chain.build(mbs, n=n, mass=m, stiffness=k)
     j = np.arange(1, n + 1)
     expected = 2 * np.sqrt(k / m) * np.sin((2 * j - 1) * np.pi / (2 * (2 * n + 1)))
-    assert_allclose(exumodal.modal_analysis(mbs).natural_frequencies, expected, rtol=1e-10)
+    assert_allclose(exumodal.modal_analysis(mbs, at="static").natural_frequencies, expected, rtol=1e-10)
 
 
 @pytest.mark.parametrize(

@@ -131,7 +131,7 @@ def test_table1_with_rerun_off_says_so(tmp_path):
     ids=["stable-required", "unstable-not-required", "unstable-required"],
 )
 def test_modes_require_stable(tmp_path, parameters, require_stable, code):
-    done = run("modes", TWO_MASS, *parameters, *(["--require-stable"] if require_stable else []), cwd=tmp_path)
+    done = run("modes", TWO_MASS, "--at", "static", *parameters, *(["--require-stable"] if require_stable else []), cwd=tmp_path)
     assert done.returncode == code, done.stderr
     kd = 2.0 if parameters else 0.5
     expected, _ = two_mass_eigenvalues(kd=kd)
@@ -245,7 +245,7 @@ def test_model_errors_are_one_line_with_file_and_line(tmp_path, make, arguments,
 
 def test_a_transient_that_fails_in_the_model_names_its_line(tmp_path):
     path = script(tmp_path, USER_FUNCTION_RAISES)
-    line = error_line(run("verify", path, "--t-end", "1", cwd=tmp_path))
+    line = error_line(run("verify", path, "--t-end", "1", "--at", "initial", cwd=tmp_path))  # "static" is at t = 1
     assert line.startswith("exumodal: error: simulate: at t = 0.25")
     assert line.endswith(f"ValueError: no force at t = 0.25) [{path}, line 5]")
 
@@ -267,7 +267,7 @@ def test_traceback_option_shows_the_whole_thing(tmp_path):
         (["modes", TWO_MASS, "--param", "kx=1"], "--param kx: the builder has no parameter 'kx'; it takes m1, m2, k1, k2, c, kp, kd, force"),
         (["modes", TWO_MASS, "--param", "kp"], "--param must be NAME=VALUE, got 'kp'"),
         (["modes", TWO_MASS, "--n-modes", "0"], "--n-modes: N must be >= 1, got 0"),
-        (["modes", TWO_MASS, "--n-modes", "9"], "n_modes=9 exceeds the 2 modes"),
+        (["modes", TWO_MASS, "--at", "static", "--n-modes", "9"], "n_modes=9 exceeds the 2 modes"),
         (["modes", TWO_MASS, "--at", "final"], "argument --at: invalid choice: 'final'"),
         (["verify", TWO_MASS, "--t-end", "-1"], "--t-end: T must be > 0, got -1.0"),
         (["verify", TWO_MASS, "--t-end", "1", "--t-start", "2"], "--t-start: T must be in [0, --t-end=1.0), got 2.0"),
@@ -379,17 +379,20 @@ PRINTS = """\
     """
 
 
-@pytest.mark.parametrize("at, position", [("initial", 0.0), ("static", 10.0 / 400.0)], ids=["initial", "static"])
-def test_modes_json_operating_point_and_clean_stdout(tmp_path, at, position):
+@pytest.mark.parametrize("at, position, time", [("initial", 0.0, 0.0), ("static", 10.0 / 400.0, 1.0)], ids=["initial", "static"])
+def test_modes_json_operating_point_and_clean_stdout(tmp_path, at, position, time):
     """A 1-DOF mass on k = 400 N/m under F = 10 N: its static equilibrium is F / k; the script's prints go to stderr."""
     done = run("modes", script(tmp_path, PRINTS), "--param", "k=400", "--at", at, "--json", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert report["labels"] == ["node0/q0"]
     point = report["operating_point"]
-    assert point["at"] == at and point["time"] == 0.0 and point["velocities"] == [0.0]
+    assert point["at"] == at and point["time"] == time and point["velocities"] == [0.0]  # "static": the end of Exudyn's load steps
     assert_allclose(point["coordinates"], [position], rtol=1e-10, atol=1e-15)
-    assert done.stderr == "loading the model\nbuilding {'k': 400}\n"
+    said = "loading the model\nbuilding {'k': 400}\n"
+    if at == "initial":  # at rest under the force: not an equilibrium, and the warning says so
+        said += "exumodal: NonEquilibriumWarning: linearize: the operating point is not an equilibrium"
+    assert done.stderr.startswith(said)
 
 
 def test_modes_json_shapes(tmp_path):
@@ -478,6 +481,6 @@ def test_warnings_are_one_line_each(tmp_path):
             return one_dof.build(mbs)
         """,
     )
-    done = run("modes", path, cwd=tmp_path)
+    done = run("modes", path, "--at", "static", cwd=tmp_path)
     assert done.returncode == 0
     assert done.stderr == "exumodal: AccuracyWarning: this model is approximate\nexumodal: UserWarning: so is this one\n"

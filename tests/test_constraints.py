@@ -102,7 +102,8 @@ def test_double_pendulum(mbs, m1, m2, l1, l2):
 def test_multiplier_includes_centripetal_force(mbs):
     """No gravity, mass moving at v across the rod: lambda = m v^2 / L."""
     add_pendulum(mbs, 2.0, 3.0, velocity=(4.0, 0.0), gravity=0.0)
-    lin = exumodal.linearize(mbs)
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # moving
+        lin = exumodal.linearize(mbs)
     assert_allclose(lin.multipliers, [3.0 * 4.0**2 / 2.0], rtol=1e-12)
     assert_allclose(lin.velocities, [4.0, 0.0])
 
@@ -117,7 +118,8 @@ def test_static_operating_point_of_a_mass_on_a_spring(mbs):
     result = exumodal.solve_modes(lin)
     stretched = length + mass * G / stiffness
     assert_allclose(result.natural_frequencies, [math.sqrt(G / stretched), math.sqrt(stiffness / mass)], rtol=1e-8)
-    initial = exumodal.linearize(mbs)  # unstretched, not in equilibrium: no lateral stiffness yet
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # unstretched, not in equilibrium: no lateral stiffness yet
+        initial = exumodal.linearize(mbs)
     assert_allclose(initial.coordinates, [0.0, 0.0])
     assert exumodal.solve_modes(initial).kinds[0] == "rigid"
 
@@ -141,7 +143,8 @@ def test_given_operating_point_and_restored_initial_state(mbs):
     add_pendulum(mbs, 1.0, 1.0)
     angle = 0.3
     coordinates = [math.sin(angle), 1.0 - math.cos(angle)]  # displacement from (0, -1) to the rod at 0.3 rad
-    lin = exumodal.linearize(mbs, at=(coordinates, [0.0, 0.0], 0.5))
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # at rest off the bottom
+        lin = exumodal.linearize(mbs, at=(coordinates, [0.0, 0.0], 0.5))
     assert lin.time == 0.5
     assert_allclose(lin.coordinates, coordinates)
     assert_allclose(lin.multipliers, [G * math.cos(angle)], rtol=1e-10)  # rod force m g cos(angle), lambda per unit direction

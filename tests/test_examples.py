@@ -39,6 +39,6 @@ def test_two_mass_noncollocated(mbs):
     M, D, K = chain_matrices([1.0, 0.5], [100.0, 50.0], [0.4, 0.4])
     K[1, 0] += 40.0
     D[1, 0] += 0.5
-    result = exumodal.modal_analysis(mbs)
+    result = exumodal.modal_analysis(mbs, at="static")
     assert_allclose(result.eigenvalues, upper_half(companion_eigenvalues(M, D, K)), rtol=1e-10)
     assert result.is_stable and np.all(result.eigenvalues.real < 0)

@@ -331,6 +331,7 @@ def test_spinning_cms_rotor_modes_are_stable(mbs, rotor_fem):
     """
     cms_rotor(mbs, rotor_fem, spin=100 * np.pi)
     mbs.Assemble()
-    result = exumodal.solve_modes(exumodal.linearize(mbs))
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # spinning, and its unbalance not yet balanced by the bearings
+        result = exumodal.solve_modes(exumodal.linearize(mbs))
     growing = result.eigenvalues[[kind == "unstable" for kind in result.kinds]]
     assert result.is_stable, f"growing modes {growing}"

@@ -30,8 +30,8 @@ from exumodal.models import one_dof
 @pytest.mark.parametrize("kp, kd", [(44.0, 0.0), (44.0, 4.8), (-30.0, 2.0)], ids=["P", "PD", "negative-kp"])
 def test_controller_adds_its_gains_to_K_and_D_exactly(mbs, kp, kd):
     handles = one_dof.build(mbs, k=100.0, c=7.2, kp=kp, kd=kd)
-    closed = exumodal.linearize(mbs)
-    classical = exumodal.linearize(mbs, include_controllers=False)
+    closed = exumodal.linearize(mbs, at="static")
+    classical = exumodal.linearize(mbs, include_controllers=False, at="static")
     assert_allclose(classical.K, [[100.0]], rtol=1e-12)
     assert_allclose(classical.D, [[7.2]], rtol=1e-12)
     assert_allclose(closed.K - classical.K, [[kp]], rtol=1e-12)
@@ -59,7 +59,8 @@ def test_user_written_load_with_declared_dependencies_is_differentiated(mbs):
     load = mbs.AddLoad(LoadCoordinate(markerNumber=markers[1], loadUserFunction=pd_load))
     mbs.Assemble()
     classical = exumodal.linearize(mbs, include_controllers=False)
-    undeclared = exumodal.linearize(mbs)
+    with pytest.warns(exumodal.ClosedLoopWarning, match=r"load user function\(s\) 1 \(load1\) change with the state by 100% more"):
+        undeclared = exumodal.linearize(mbs)
     assert_allclose(undeclared.K, classical.K, rtol=1e-12)  # Exudyn cannot know what the function reads
     mbs.systemData.AddODE2LoadDependencies(load, [0])
     closed = exumodal.linearize(mbs)
@@ -116,7 +117,7 @@ def test_controller_works_in_exudyn_transient(mbs):
 def test_reference_callable_drives_the_setpoint(mbs):
     """x_ref(t) = 0.2 m from t = 0: a P-controlled mass settles at kp x_ref / (k + kp)."""
     handles = one_dof.build(mbs, k=100.0, c=20.0, kp=44.0, kd=4.8, force=0.0, reference=lambda t: (0.2, 0.0))
-    lin = exumodal.linearize(mbs)
+    lin = exumodal.linearize(mbs, at="static")
     assert_allclose(lin.K, [[144.0]], rtol=1e-12)  # a reference is an input, not a stiffness
     x = solve_dynamic(mbs, handles.node, 10.0)
     assert_allclose(x, 44.0 * 0.2 / 144.0, rtol=1e-9)
@@ -127,7 +128,9 @@ def test_operating_point_is_reported(mbs):
     handles = one_dof.build(mbs, k=100.0)
     mbs.SetNodeParameter(handles.node, "initialCoordinates", [0.25])
     mbs.SetNodeParameter(handles.node, "initialVelocities", [-1.5])
-    lin = exumodal.linearize(mbs)
+    with pytest.warns(exumodal.NonEquilibriumWarning, match=r"the operating point is not an equilibrium \(unbalanced force"):
+        lin = exumodal.linearize(mbs)
+    assert not lin.is_equilibrium
     assert_allclose(lin.coordinates, [0.25])
     assert_allclose(lin.velocities, [-1.5])
     assert lin.time == 0.0

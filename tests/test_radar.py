@@ -390,7 +390,8 @@ def test_tracking_a_pass_logged_to_rerun(mbs, tmp_path):
     handles = build(mbs, azimuth_reference=FAST_PASS.azimuth, elevation_reference=FAST_PASS.elevation)
     path = tmp_path / "pass.rrd"
     times = [0.0, PASS_DURATION / 4, PASS_DURATION / 2]
-    history = exumodal.simulate(mbs, PASS_DURATION, STEP, rrd=path, entity="radar", modal_at=times)
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # tracking: moving, not an equilibrium
+        history = exumodal.simulate(mbs, PASS_DURATION, STEP, rrd=path, entity="radar", modal_at=times)
     t = history.time
     columns = {name: history.column(handles.label(name)) for name in handles.coordinate_names}
     azimuth, elevation = history.coordinates[:, columns["azimuth"]], history.coordinates[:, columns["elevation"]]
@@ -438,7 +439,8 @@ def test_tracking_a_pass_logged_to_rerun(mbs, tmp_path):
         # a stiff mast linearized about the same moving state (mast upright): the rigid equations' Jacobians
         q, v = history.coordinates[row].copy(), history.velocities[row].copy()
         q[[columns["bend_x"], columns["bend_y"]]] = v[[columns["bend_x"], columns["bend_y"]]] = 0.0
-        stiff = exumodal.linearize(stiff_mbs, at=(q, v, time))
+        with pytest.warns(exumodal.NonEquilibriumWarning):
+            stiff = exumodal.linearize(stiff_mbs, at=(q, v, time))
         block = np.ix_(servos, servos)
         for computed, expected in ((stiff.M, M), (stiff.D, D)):
             assert_allclose(computed[block], expected, rtol=0, atol=1e-8 * np.abs(expected).max())
@@ -467,7 +469,8 @@ def test_example(tmp_path, capsys):
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
     path = tmp_path / "radar.rrd"
-    run = example.main(rrd=path)
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # the modes along the tracking pass
+        run = example.main(rrd=path)
     output = capsys.readouterr().out
     assert "rigid" in output and "closed loop" in output
     closed_loop = run["closed_loop"]

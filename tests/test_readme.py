@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+import exumodal
 from exumodal import table1
 from exumodal.cli import main
 from exumodal.models import one_dof
@@ -28,8 +29,9 @@ def test_the_tours_python_runs(tmp_path, monkeypatch):
     (tmp_path / "examples").symlink_to(ROOT / "examples")
     monkeypatch.chdir(tmp_path)
     namespace = {}
-    for block in blocks[1:]:
-        exec(compile(block, "README.md", "exec"), namespace)
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # modal_at: the states along the transient are not equilibria
+        for block in blocks[1:]:
+            exec(compile(block, "README.md", "exec"), namespace)
     assert namespace["run"].agrees  # exumodal.verify, as the README calls it
     assert (tmp_path / "two_mass.rrd").is_file()
 

@@ -75,7 +75,7 @@ def double_pendulum(mbs, node_type, turn, lengths=(1.0, 0.7), side=0.02, density
             nodeType=node_type,
             show=False,
         )
-        mbs.CreateRevoluteJoint(bodyNumbers=[previous, body], position=[0.0, top, 0.0], axis=[0.0, 0.0, 1.0], show=False)
+        mbs.CreateRevoluteJoint(itemNumbers=[previous, body], position=[0.0, top, 0.0], axis=[0.0, 0.0, 1.0], show=False)
         previous, top = body, top - length
 
 

@@ -26,7 +26,7 @@ def oscillator(m, k, c):
 
 def test_rigid_body_modes(mbs):
     """k = Kp = 0: a free mass, lambda = 0 twice, kind 'rigid', damping ratio 0 (not NaN)."""
-    one_dof.build(mbs, k=0.0, kp=0.0)
+    one_dof.build(mbs, k=0.0, kp=0.0, force=0.0)
     result = exumodal.modal_analysis(mbs)
     assert result.kinds == ("rigid", "rigid")
     assert_allclose(result.eigenvalues, [0.0, 0.0], atol=1e-12)
@@ -57,7 +57,7 @@ def test_overdamped(mbs, zeta):
     """zeta > 1: two real eigenvalues -w (zeta -+ sqrt(zeta^2 - 1)), both reported."""
     w = 12.0
     one_dof.build(mbs, k=100.0, kp=44.0, c=2 * zeta * w - 4.8, kd=4.8)
-    result = exumodal.modal_analysis(mbs)
+    result = exumodal.modal_analysis(mbs, at="static")
     root = math.sqrt(zeta**2 - 1)
     assert result.kinds == ("overdamped", "overdamped")
     assert_allclose(result.eigenvalues, [-w * (zeta - root), -w * (zeta + root)], rtol=1e-10)
@@ -68,7 +68,7 @@ def test_negative_damping_is_unstable(mbs):
     """A negative derivative gain (kd < -c): Re lambda = -(c + kd) / 2m > 0."""
     handles = one_dof.build(mbs, k=100.0, c=1.0, kp=44.0, kd=-3.0)
     assert handles.controller.kd == -3.0  # negative gains are legitimate
-    result = exumodal.modal_analysis(mbs)
+    result = exumodal.modal_analysis(mbs, at="static")
     assert result.kinds == ("unstable",) and not result.is_stable
     assert_allclose(result.eigenvalues[0].real, 1.0, rtol=1e-12)
     assert_allclose(result.damped_frequencies[0], math.sqrt(144.0 - 1.0), rtol=1e-12)

@@ -41,7 +41,7 @@ def closed_form(k, kp, c, kd, m=MASS):
 def build_scenario(mbs, name, include_controllers=True):
     scenario = {s.name: s for s in one_dof.TABLE1}[name]
     one_dof.build(mbs, **scenario.parameters())
-    return exumodal.modal_analysis(mbs, include_controllers=include_controllers)
+    return exumodal.modal_analysis(mbs, include_controllers=include_controllers, at="static")  # under F
 
 
 @pytest.mark.parametrize("row", PAPER_TABLE1, ids=IDS)

@@ -30,7 +30,7 @@ def test_history_records_every_step(mbs):
     history = simulate(mbs, 8.0, step=5e-4)
     assert len(history) == 16001
     assert_allclose(np.diff(history.time), 5e-4, rtol=1e-9)
-    assert history.labels == exumodal.linearize(mbs).labels
+    assert history.labels == exumodal.linearize(mbs, at="static").labels
     assert history.controller_names == (handles.controller.name,)
     assert_allclose(history.coordinates[-1], [10.0 / 144.0], rtol=1e-7)  # Eq. 24 at rest: F / (k + Kp)
     x, v = history.coordinates[:, 0], history.velocities[:, 0]
@@ -182,7 +182,8 @@ def test_modal_at_is_logged(mbs, tmp_path):
     """Modes at chosen times are in the history and in the Rerun file (scenario VI: linear, so constant)."""
     scenario(mbs, "VI")
     path = tmp_path / "modes.rrd"
-    history = simulate(mbs, 1.0, rrd=path, modal_at=[0.0, 0.5, 1.0])
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # the states along the run are not equilibria
+        history = simulate(mbs, 1.0, rrd=path, modal_at=[0.0, 0.5, 1.0])
     assert [time for time, _ in history.modes] == [0.0, 0.5, 1.0]
     for _, result in history.modes:
         assert_allclose(result.damping_ratios, [0.5], atol=1e-12)

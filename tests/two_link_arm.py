@@ -34,7 +34,7 @@ def build(mbs, *, lengths, masses, kp, kd, gravity):
     angles = []
     for length, mass, gain, damping in zip(lengths, masses, kp, kd):
         node = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[x + length / 2, 0.0, 0.0]))
-        body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=node, physicsMass=mass, physicsInertia=mass * length**2 / 12.0))
+        body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=node, mass=mass, inertia=mass * length**2 / 12.0))
         mbs.AddLoad(LoadMassProportional(markerNumber=mbs.AddMarker(MarkerBodyMass(bodyNumber=body)), loadVector=[0.0, -gravity, 0.0]))
         start = mbs.AddMarker(MarkerBodyPosition(bodyNumber=body, localPosition=[-length / 2, 0.0, 0.0]))
         mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[previous, start]))

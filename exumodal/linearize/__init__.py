@@ -51,7 +51,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     at : str or tuple, optional
         The operating point: ``"initial"`` (default) the system's initial
         state; ``"static"`` the static equilibrium under the model's loads
-        (Exudyn's static solver); or ``(coordinates, velocities)`` /
+        (Exudyn's static solver; its time is the end of the solver's load
+        steps, 1 s by default); or ``(coordinates, velocities)`` /
         ``(coordinates, velocities, time)`` in Exudyn's global ODE2 order.
     independent : sequence, optional
         Write the equations in these independent coordinates (coordinate

@@ -346,12 +346,14 @@ def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_load
         return (values[0] - values[1]) / (2.0 * step)
 
     with ExudynModel(mbs) as model:
-        actual = change(model)
+        total = change(model)
+        forces = np.abs(model.forces()).max(initial=0.0)
         with without_load_user_functions(mbs, loads):
-            actual = actual - change(model)
-    size = np.linalg.norm(actual)
-    predicted = -(K_loads @ dq + D_loads @ dv)
-    return 0.0 if size == 0 else float(np.linalg.norm(actual - predicted) / size)
+            actual = total - change(model)
+    # the central difference of all forces carries their round-off over the step: below that, nothing is seen
+    noise = 1e3 * np.finfo(float).eps * forces / step * np.sqrt(n)
+    mismatch = np.linalg.norm(actual - (-(K_loads @ dq + D_loads @ dv)))
+    return 0.0 if mismatch <= noise else float(mismatch / max(np.linalg.norm(actual), noise))
 
 
 def copy_settings(settings):

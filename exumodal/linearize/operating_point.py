@@ -68,7 +68,8 @@ def requested_state(mbs, at, static_settings=None):
         if at == "initial":
             return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0
         if at == "static":
-            return static_equilibrium(mbs, static_settings), np.zeros(n), 0.0
+            coordinates, time = static_equilibrium(mbs, static_settings)
+            return coordinates, np.zeros(n), time
         raise ParameterError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}")
     try:
         coordinates, velocities, *rest = at
@@ -136,9 +137,9 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
     if loads:
         with without_load_user_functions(mbs, loads):
             K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
-        unseen = load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
+        unseen = include_controllers and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
         if unseen > _UNSEEN:
-            names = ", ".join(f"{i} ({mbs.GetLoad(i)['name'] or 'unnamed'})" for i in loads)
+            names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
             warnings.warn(
                 f"linearize: the forces of load user function(s) {names} change with the state by "
                 f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
@@ -192,18 +193,15 @@ def is_equilibrium(residuals):
 def static_equilibrium(mbs, settings=None):
     """Coordinates of the static equilibrium under the model's loads, by Exudyn's static solver.
 
-    A system already in equilibrium (by its residual forces) is taken as it
-    is: Exudyn's static solver needs a regular Jacobian, which a hanging
+    Returns the coordinates and the time they are an equilibrium at: the end
+    of Exudyn's load steps, ``loadStepStart + loadStepDuration`` (1 s with
+    Exudyn's defaults), which matters for loads that are functions of time.
+    A system already in equilibrium there (by its residual forces) is taken
+    as it is: Exudyn's static solver needs a regular Jacobian, which a hanging
     pendulum does not have. Otherwise the solver is run (again from its result
     while the residual is above :data:`EQUILIBRIUM_TOLERANCE`, at most twice).
     """
     assemble(mbs)
-    n = mbs.systemData.ODE2Size()
-    coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
-    length = NodeCharts(mbs, coordinates, np.zeros(n)).length
-    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), 0.0), length)
-    if is_equilibrium(residuals):
-        return coordinates
     if settings is None:
         settings = quiet_settings()
         # a mass-proportional term in the Jacobian only (the equilibrium is unchanged) lets Newton
@@ -214,6 +212,13 @@ def static_equilibrium(mbs, settings=None):
         settings.solution.file.write = False
     else:
         raise InputTypeError(f"linearize: static_settings must be an exudyn.SimulationSettings, got {type(settings).__name__}")
+    time = settings.staticSolver.loadStepStart + settings.staticSolver.loadStepDuration
+    n = mbs.systemData.ODE2Size()
+    coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
+    length = NodeCharts(mbs, coordinates, np.zeros(n)).length
+    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time), length)
+    if is_equilibrium(residuals):
+        return coordinates, time
     for _ in range(2):
         with initial_state(mbs, coordinates, np.zeros(n)):
             try:
@@ -227,9 +232,9 @@ def static_equilibrium(mbs, settings=None):
                     "pass static_settings= (e.g. load steps, staticSolver.newton tolerances)"
                 )
             coordinates = np.array(mbs.systemData.GetODE2Coordinates(CURRENT))
-        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), 0.0), length)
+        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time), length)
         if is_equilibrium(residuals):
-            return coordinates
+            return coordinates, time
     raise ModelError(
         f"linearize: Exudyn's static solver stopped at a state whose unbalanced force is {residuals[0]:.1e} of the "
         f"force scale ||K|| L (an equilibrium has < {EQUILIBRIUM_TOLERANCE:g}); pass static_settings= with tighter "
