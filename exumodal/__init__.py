@@ -13,6 +13,7 @@ from .errors import (
     SimulationError,
 )
 from .linearize import CoordinateLabel, LinearizedSystem, linearize
+from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
 from .transient import TimeHistory, simulate
@@ -34,6 +35,7 @@ __all__ = [
     "controllers_of",
     "linearize",
     "load_model",
+    "log_modes",
     "modal_analysis",
     "simulate",
     "solve_modes",

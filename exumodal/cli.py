@@ -13,7 +13,8 @@ import sys
 
 import exudyn as exu
 
-from . import rerun_logging
+from .rerun import log_modes
+from .rerun import streams as rerun_logging
 from .checks import positive_integer, positive_number
 from .eigen import modal_analysis
 from .errors import ExumodalError, InputTypeError
@@ -74,6 +75,8 @@ def _modes(arguments):
     _, mbs = _build_script(arguments)
     n_modes = None if arguments.n_modes is None else positive_integer("--n-modes", "N", arguments.n_modes)
     result = modal_analysis(mbs, n_modes=n_modes, include_controllers=not arguments.classical)
+    if arguments.rrd is not None:
+        log_modes(result, mbs, arguments.rrd)
     if arguments.json:
         modes = [
             dict(kind=kind, eigenvalue=[value.real, value.imag], f_n_hz=f_n, f_d_hz=f_d, zeta=zeta, backward_error=error)
@@ -144,6 +147,7 @@ def _parser():
     modes = script_command("modes", "print the modal table of a model script")
     modes.add_argument("--n-modes", type=int, metavar="N", help="only the N modes of lowest natural frequency")
     modes.add_argument("--classical", action="store_true", help="mechanics only: leave the controllers out")
+    modes.add_argument("--rrd", metavar="PATH", help="write the modes as animations of the 3-D scene to this Rerun file")
     modes.set_defaults(run=_modes)
     check = script_command("verify", "compare the modal table of a model script with its transient")
     check.add_argument("--t-end", type=float, default=10.0, metavar="T", help="duration of the transient [s] (default 10)")

@@ -12,7 +12,7 @@ import math
 
 import exudyn as exu
 
-from . import rerun_logging
+from .rerun import open_file
 from .eigen import modal_analysis
 from .models import one_dof
 from .verify import verify
@@ -75,7 +75,7 @@ def reproduce(scenarios=one_dof.TABLE1, rrd=None):
     """
     stream = None
     if rrd is not None:
-        stream = rerun_logging.open_file(rrd, rerun_logging.history_blueprint([entity(s) for s in scenarios]))
+        stream = open_file(rrd)  # each run adds its tab to the file's default blueprint
     try:
         return [_row(scenario, stream) for scenario in scenarios]
     finally:

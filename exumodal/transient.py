@@ -3,21 +3,28 @@
 import copy
 import dataclasses
 import math
+import sys
+import time as clock
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 import exudyn as exu
 from exudyn.itemInterface import SensorNode
+from tqdm import tqdm
 
-from . import rerun_logging
 from .checks import positive_number, real_number
 from .controllers import controllers_of
 from .eigen import solve_modes
 from .errors import InputTypeError, ParameterError, SimulationError
 from .linearize import coordinate_labels, global_index, linearize
+from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_stream, rerun_enabled
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)
 SENSORS_KEY = "exumodal.sensors"
+#: Exudyn integrates a run in blocks, each logged to Rerun while the next is integrated: the first block's
+#: steps, the least steps of a block, the wall time [s] a block aims at, the most blocks of a run
+FIRST_BLOCK, LEAST_BLOCK, BLOCK_SECONDS, MOST_BLOCKS = 1000, 1000, 0.25, 10
 
 
 @dataclass(frozen=True)
@@ -33,6 +40,10 @@ class TimeHistory:
         Exudyn's global order, as in :class:`exumodal.LinearizedSystem`.
     labels : tuple of CoordinateLabel
         The coordinate of each column.
+    names : tuple of str
+        A name per column after the Exudyn items, as in the Rerun file: a
+        named ``MarkerNodeCoordinate`` on the coordinate (``"azimuth"``),
+        else the node's name and the coordinate (``"node1/x"``).
     controller_names : tuple of str
         The exumodal controllers of the system.
     controller_forces, controller_references : numpy.ndarray
@@ -47,6 +58,7 @@ class TimeHistory:
     coordinates: np.ndarray
     velocities: np.ndarray
     labels: tuple
+    names: tuple
     controller_names: tuple
     controller_forces: np.ndarray
     controller_references: np.ndarray
@@ -56,12 +68,12 @@ class TimeHistory:
         return len(self.time)
 
     def column(self, label):
-        """Return the index of the column of a coordinate label (or its string form, e.g. ``"node1/q0"``)."""
-        names = [str(item) for item in self.labels]
-        try:
-            return names.index(str(label))
-        except ValueError:
-            raise ParameterError(f"TimeHistory: no coordinate {str(label)!r}; it has {', '.join(names)}") from None
+        """Return the index of the column of a coordinate label, its string form (``"node1/q0"``) or its name (``"node1/x"``)."""
+        labels = [str(item) for item in self.labels]
+        for known in (labels, list(self.names)):
+            if str(label) in known:
+                return known.index(str(label))
+        raise ParameterError(f"TimeHistory: no coordinate {str(label)!r}; it has {', '.join(self.names)}")
 
 
 def _node_sensors(mbs):
@@ -103,33 +115,47 @@ def _settings(base, t_end, steps, spectral_radius):
     return settings
 
 
-def _recorded(mbs, sensors):
-    """TimeHistory from the sensors' stored data (as far as the run got)."""
-    labels = coordinate_labels(mbs)
-    columns = {node: np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int) for node in sensors}
-    stored = {node: [np.atleast_2d(mbs.GetSensorStoredData(sensor)) for sensor in pair] for node, pair in sensors.items()}
-    rows = min((len(data[0]) for data in stored.values()), default=0)
-    time = next(iter(stored.values()))[0][:rows, 0] if stored else np.zeros(0)
-    coordinates, velocities = np.zeros((rows, len(labels))), np.zeros((rows, len(labels)))
-    for node, (position_data, velocity_data) in stored.items():
-        coordinates[:, columns[node]] = position_data[:rows, 1:]
-        velocities[:, columns[node]] = velocity_data[:rows, 1:]
-    controllers = controllers_of(mbs)
-    forces = np.zeros((rows, len(controllers)))
-    references = np.zeros((rows, len(controllers)))
-    for i, controller in enumerate(controllers):
-        sensed = global_index(mbs, *controller.sensor_coordinate)
-        forces[:, i] = controller.force(time, coordinates[:, sensed], velocities[:, sensed])
-        references[:, i] = controller.reference_at(time)[0]
-    return TimeHistory(
-        time=time,
-        coordinates=coordinates,
-        velocities=velocities,
-        labels=labels,
-        controller_names=tuple(controller.name for controller in controllers),
-        controller_forces=forces,
-        controller_references=references,
-    )
+class _Recorder:
+    """Turns the sensors' stored data of a block of steps into a TimeHistory."""
+
+    def __init__(self, mbs, sensors):
+        self.mbs, self.sensors = mbs, sensors
+        self.labels, self.names = coordinate_labels(mbs), coordinate_names(mbs)
+        self.columns = {node: np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int) for node in sensors}
+        self.controllers = controllers_of(mbs)
+        self.sensed = [global_index(mbs, *controller.sensor_coordinate) for controller in self.controllers]
+
+    def block(self, skip):
+        """The rows stored since the last solve (Exudyn resets the sensors' storage), without the first ``skip``."""
+        mbs, n = self.mbs, len(self.labels)
+        stored = {node: [np.atleast_2d(mbs.GetSensorStoredData(sensor))[skip:] for sensor in pair] for node, pair in self.sensors.items()}
+        rows = min((len(data[0]) for data in stored.values()), default=0)
+        time = next(iter(stored.values()))[0][:rows, 0] if stored else np.zeros(0)
+        coordinates, velocities = np.zeros((rows, n)), np.zeros((rows, n))
+        for node, (position_data, velocity_data) in stored.items():
+            coordinates[:, self.columns[node]] = position_data[:rows, 1:]
+            velocities[:, self.columns[node]] = velocity_data[:rows, 1:]
+        forces = np.zeros((rows, len(self.controllers)))
+        references = np.zeros((rows, len(self.controllers)))
+        for i, (controller, sensed) in enumerate(zip(self.controllers, self.sensed)):
+            forces[:, i] = controller.force(time, coordinates[:, sensed], velocities[:, sensed])
+            references[:, i] = controller.reference_at(time)[0]
+        return TimeHistory(
+            time=time,
+            coordinates=coordinates,
+            velocities=velocities,
+            labels=self.labels,
+            names=self.names,
+            controller_names=tuple(controller.name for controller in self.controllers),
+            controller_forces=forces,
+            controller_references=references,
+        )
+
+
+def _joined(blocks):
+    """One TimeHistory of consecutive blocks."""
+    fields = ("time", "coordinates", "velocities", "controller_forces", "controller_references")
+    return dataclasses.replace(blocks[0], **{name: np.concatenate([getattr(block, name) for block in blocks]) for name in fields})
 
 
 def _first_non_finite(history):
@@ -158,18 +184,72 @@ def _modes_along(mbs, history, times):
     return tuple(modes)
 
 
-def simulate(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", spectral_radius=1.0, modal_at=(), settings=None):
+def _progress_bar(owner, progress, steps, t_end):
+    """A tqdm bar of the steps (None where there is none): ``None`` (default) shows it on a terminal once a run takes 2 s."""
+    if progress is not None and not isinstance(progress, bool):
+        raise InputTypeError(f"{owner}: progress must be True, False or None (on a terminal, for runs of more than 2 s), got {progress!r}")
+    if progress is False:
+        return None
+    automatic = progress is None
+    return tqdm(total=steps, desc=owner, unit="step", file=sys.stderr, disable=None if automatic else False, delay=2.0 if automatic else 0.0, dynamic_ncols=True)
+
+
+def _modal_times(owner, modal_at, t_end):
+    if isinstance(modal_at, (str, bytes)) or not isinstance(modal_at, Iterable):
+        raise InputTypeError(f"{owner}: modal_at must be a sequence of times [s], e.g. [0.5], got {modal_at!r} ({type(modal_at).__name__})")
+    times = [real_number(owner, f"modal_at[{i}]", time) for i, time in enumerate(modal_at)]
+    outside = [time for time in times if not 0.0 <= time <= t_end]
+    if outside:
+        raise ParameterError(f"{owner}: modal_at times must be within 0 ... t_end={t_end} s, got {outside}")
+    return times
+
+
+def _solve_block(mbs, settings, start, steps, step):
+    """Integrate ``steps`` steps from ``start`` [s] from the system's initial state, which becomes the end state; (failure, cause)."""
+    integration = settings.timeIntegration
+    integration.startTime, integration.endTime, integration.numberOfSteps = start, start + steps * step, steps
+    try:
+        if not mbs.SolveDynamic(settings, updateInitialValues=True):
+            return "Exudyn's solver did not converge", None
+    except Exception as error:  # Exudyn raises its own types (SolverError, ModelError, user errors)
+        # Exudyn's message starts with a paragraph on what failed, then a Python trace: keep the paragraph
+        summary = " ".join(str(error).strip().split("\n\n")[0].split())
+        return f"Exudyn's solver failed ({summary})", error
+    return None, None
+
+
+def simulate(
+    mbs,
+    t_end,
+    step=5e-4,
+    *,
+    rrd=None,
+    recording=None,
+    entity="model",
+    spectral_radius=1.0,
+    modal_at=(),
+    settings=None,
+    scene_rate=60.0,
+    progress=None,
+):
     """Run a transient of an Exudyn system with Exudyn's implicit solver and record every step.
 
     The solver is Exudyn's generalized-alpha method with a constant step,
     by default with spectral radius 1 (the trapezoidal rule: no numerical
     damping, period error (omega h)^2 / 12), from the system's initial state.
+    Exudyn integrates in blocks of steps (each block's end state is the next
+    one's initial state; the system's initial state is restored afterwards),
+    and each block is logged to Rerun while the next is integrated. With
+    spectral radius 1 (and 0) this is the uninterrupted run to round-off;
+    below 1, each block restarts the method's algorithmic accelerations from
+    the true ones (relative changes near 1e-8 were seen).
 
     Parameters
     ----------
     mbs : exudyn.MainSystem
         The system. Sensors (one pair per node, stored in memory) are added
-        to it on the first call and reused afterwards.
+        to it on the first call and reused afterwards; with a Rerun output,
+        a marker per kinematic-tree link as well.
     t_end : float
         End time [s]; a whole multiple of ``step``.
     step : float, optional
@@ -178,24 +258,36 @@ def simulate(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model",
         Write the run to this Rerun file, with a default blueprint. Checked
         for writability before the run.
     recording : rerun.RecordingStream, optional
-        Log into this stream instead (e.g. several runs into one file); the
-        caller saves and closes it. Not together with ``rrd``.
+        Log into this stream instead (e.g. several runs into one file, each
+        adding a tab to the stream's default blueprint); the caller saves
+        and closes it. Not together with ``rrd``.
     entity : str, optional
-        Rerun entity path of this run, e.g. ``"one_dof/VI"``.
+        Rerun entity path of this run, e.g. ``"one_dof/VI"``: parts of
+        letters, digits, ``_``, ``-``, ``.`` separated by ``/``.
     spectral_radius : float, optional
         Generalized-alpha spectral radius at infinity in [0, 1]; below 1 adds
         numerical damping of high frequencies.
     modal_at : sequence of float, optional
         Times [s] at which to linearize about the transient's state and solve
-        the closed-loop modes (``TimeHistory.modes``; logged to Rerun under
-        ``<entity>/modes``): how the frequencies change along a trajectory.
+        the closed-loop modes (``TimeHistory.modes``; logged to Rerun: their
+        natural and damped frequencies under ``<entity>/modes`` and each
+        mode animated about that state under ``<entity>/mode_shapes``, on the
+        ``mode_phase`` timeline): how the modes change along a trajectory.
     settings : exudyn.SimulationSettings, optional
         Solver settings to start from (copied), e.g. Newton tolerances: a
         model with very stiff elements may need
-        ``timeIntegration.newton.residualMode = 1``. exumodal sets the end
-        time, the number of steps, a constant step, the spectral radius, the
-        sensors' write period and no solution file. Default: quiet, modified
-        Newton, Exudyn's defaults otherwise.
+        ``timeIntegration.newton.residualMode = 1``. exumodal sets the start
+        and end time, the number of steps, a constant step, the spectral
+        radius, the sensors' write period and no solution file. Default:
+        quiet, modified Newton, Exudyn's defaults otherwise.
+    scene_rate : float or None, optional
+        Frames per second of simulated time of the 3-D scene in the Rerun
+        output (default 60, what a viewer shows; the final state is always
+        a frame); None: no 3-D scene. The plots keep every step.
+    progress : bool or None, optional
+        A progress bar on stderr (steps, simulated time, rate, time left):
+        None (default) on a terminal for runs of more than 2 s, True
+        always, False never.
 
     Returns
     -------
@@ -225,37 +317,57 @@ def simulate(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model",
         raise ParameterError(f"{owner}: t_end must be a whole multiple of step, got t_end={t_end}, step={step}")
     if rrd is not None and recording is not None:
         raise InputTypeError(f"{owner}: give rrd or recording, not both")
-    modal_at = [real_number(owner, f"modal_at[{i}]", time) for i, time in enumerate(modal_at)]
-    outside = [time for time in modal_at if not 0.0 <= time <= t_end]
-    if outside:
-        raise ParameterError(f"{owner}: modal_at times must be within 0 ... t_end={t_end} s, got {outside}")
+    if recording is not None:
+        recording_stream(owner, recording)
+    entity = entity_path(owner, "entity", entity)
+    modal_at = _modal_times(owner, modal_at, t_end)
+    if scene_rate is not None:
+        scene_rate = positive_number(owner, "scene_rate", scene_rate)
 
     solver_settings = _settings(settings, t_end, steps, spectral_radius)
     sensors = _node_sensors(mbs)
+    bar = _progress_bar(owner, progress, steps, t_end)
     if rrd is not None:
-        stream = rerun_logging.open_file(rrd, rerun_logging.history_blueprint([entity], with_modes=bool(modal_at)))
+        stream = open_file(rrd)
     else:
-        stream = recording if recording is not None and rerun_logging.rerun_enabled(owner) else None
+        stream = recording if recording is not None and rerun_enabled(owner) else None
+    initial = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)
+    initial_accelerations = mbs.systemData.GetODE2Coordinates_tt(configuration=exu.ConfigurationType.Initial)
     failure = cause = None
     try:
-        try:
-            if not mbs.SolveDynamic(solver_settings):
-                failure = "Exudyn's solver did not converge"
-        except Exception as error:  # Exudyn raises its own types (SolverError, ModelError, user errors)
-            # Exudyn's message starts with a paragraph on what failed, then a Python trace: keep the paragraph
-            summary = " ".join(str(error).strip().split("\n\n")[0].split())
-            failure, cause = f"Exudyn's solver failed ({summary})", error
-        failed_at = mbs.systemData.GetTime()
-        history = _recorded(mbs, sensors)
-        bad_row = _first_non_finite(history)
-        if bad_row is not None:
-            failed_at, history = history.time[bad_row], _truncated(history, bad_row)
-            failure = failure or "the solution became non-finite"
+        log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
+        recorder = _Recorder(mbs, sensors)
+        blocks, done, size = [], 0, min(FIRST_BLOCK, steps)
+        while done < steps and failure is None:
+            size = min(size, steps - done)
+            started = clock.perf_counter()
+            failure, cause = _solve_block(mbs, solver_settings, done * step, size, step)
+            failed_at = mbs.systemData.GetTime()
+            block = recorder.block(skip=1 if blocks else 0)  # a later block's first row is the previous block's last
+            bad_row = _first_non_finite(block)
+            if bad_row is not None:
+                failed_at, block = block.time[bad_row], _truncated(block, bad_row)
+                failure = failure or "the solution became non-finite"
+            blocks.append(block)
+            done += size
+            if log is not None:
+                log.send(block, last=failure is not None or done == steps)
+            if bar is not None:
+                bar.update(size)
+                bar.set_postfix_str(f"t = {done * step:.4g} of {t_end:g} s", refresh=False)
+            # blocks of about BLOCK_SECONDS of wall time, at least MOST_BLOCKS of them for overlap with the logging
+            per_step = max(clock.perf_counter() - started, 1e-9) / size
+            size = max(LEAST_BLOCK, min(int(BLOCK_SECONDS / per_step), -(-steps // MOST_BLOCKS)))
+        history = _joined(blocks)
         if failure is None and modal_at:
             history = dataclasses.replace(history, modes=_modes_along(mbs, history, modal_at))
-        if stream is not None:
-            rerun_logging.log_history(stream, history, entity)
+        if log is not None:
+            log.finish(history, t_end)
     finally:
+        if bar is not None:
+            bar.close()
+        mbs.systemData.SetSystemState(systemStateList=initial, configuration=exu.ConfigurationType.Initial)
+        mbs.systemData.SetODE2Coordinates_tt(coordinates=initial_accelerations, configuration=exu.ConfigurationType.Initial)
         if rrd is not None and stream is not None:
             stream.disconnect()  # flushes and writes the footer: the file is complete, also after a failure
     if failure is not None:

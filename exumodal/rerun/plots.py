@@ -1,0 +1,79 @@
+"""Time-series plots of a run: coordinates, velocities, each controller's sensed coordinate beside its reference, forces, modes.
+
+One entity per group, each row holding all of the group's values at one
+time (multi-scalar rows sharing one time column: 2-3 times faster and
+smaller than a series per value):
+
+==============================  =====================================================
+``<run>/coordinates``           every ODE2 coordinate, named after the Exudyn items
+``<run>/velocities``            their velocities, same names
+``<run>/controllers/<name>``    per controller: the sensed coordinate and x_ref
+``<run>/controller_forces``     every controller's force kp (x_ref - x) + kd (v_ref - v)
+``<run>/modes/frequencies``     per mode f_n and f_d [Hz] at the ``modal_at`` times
+==============================  =====================================================
+"""
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .names import path_part
+from .streams import time_column
+
+
+class SignalLog:
+    """Logs the signals of one run, block by block, into a stream.
+
+    Parameters
+    ----------
+    stream : rerun.RecordingStream
+        The recording.
+    entity : str
+        The run's entity path (checked).
+    names : sequence of str
+        A name per coordinate column.
+    controllers : sequence of (str, int)
+        Per controller its name and the column of its sensed coordinate.
+    """
+
+    def __init__(self, stream, entity, names, controllers):
+        self.stream, self.entity = stream, entity
+        self.controllers = tuple((name, f"{entity}/controllers/{path_part(name)}", column) for name, column in controllers)
+        stream.log(f"{entity}/coordinates", rr.SeriesLines(names=list(names)), static=True)
+        stream.log(f"{entity}/velocities", rr.SeriesLines(names=list(names)), static=True)
+        for name, path, column in self.controllers:
+            stream.log(path, rr.SeriesLines(names=[f"{name}: {names[column]}", f"{name}: reference"]), static=True)
+        if self.controllers:
+            stream.log(f"{entity}/controller_forces", rr.SeriesLines(names=[name for name, _, _ in self.controllers]), static=True)
+
+    def send(self, block):
+        """Log the rows of a :class:`exumodal.TimeHistory` (a block of a run)."""
+        if not len(block):
+            return
+        times, send = time_column(block.time), self.stream.send_columns
+        send(f"{self.entity}/coordinates", indexes=[times], columns=rr.Scalars.columns(scalars=block.coordinates))
+        send(f"{self.entity}/velocities", indexes=[times], columns=rr.Scalars.columns(scalars=block.velocities))
+        for i, (_, path, column) in enumerate(self.controllers):
+            tracking = np.column_stack([block.coordinates[:, column], block.controller_references[:, i]])
+            send(path, indexes=[times], columns=rr.Scalars.columns(scalars=tracking))
+        if self.controllers:
+            send(f"{self.entity}/controller_forces", indexes=[times], columns=rr.Scalars.columns(scalars=block.controller_forces))
+
+    def send_frequencies(self, modes):
+        """Log f_n and f_d of each mode at the linearization times; ``modes`` as in ``TimeHistory.modes``."""
+        count = min(len(result) for _, result in modes)
+        names = [f"mode{mode + 1} {kind} [Hz]" for mode in range(count) for kind in ("f_n", "f_d")]
+        values = np.array([np.column_stack([r.natural_frequencies_hz[:count], r.damped_frequencies_hz[:count]]).ravel() for _, r in modes])
+        path = f"{self.entity}/modes/frequencies"
+        self.stream.log(path, rr.SeriesLines(names=names), static=True)
+        self.stream.send_columns(path, indexes=[time_column([time for time, _ in modes])], columns=rr.Scalars.columns(scalars=values))
+
+    def views(self, t_start, t_end, with_modes):
+        """The run's time-series views: only those that have data, time axes from the run's start to its end."""
+        axis = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=t_start), end=rrb.TimeRangeBoundary.absolute(seconds=t_end)))
+        groups = [("coordinates", "coordinates"), ("velocities", "velocities")]
+        if self.controllers:
+            groups += [("controllers", "controllers: sensed and reference"), ("controller_forces", "controller forces")]
+        if with_modes:
+            groups.append(("modes/frequencies", "modes: natural f_n and damped f_d [Hz]"))
+        return [rrb.TimeSeriesView(origin=f"/{self.entity}/{group}", name=f"{self.entity}: {title}", axis_x=axis) for group, title in groups]

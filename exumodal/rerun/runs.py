@@ -1,0 +1,71 @@
+"""A transient run in Rerun, logged block by block while Exudyn integrates: plots, the 3-D scene, the modes along it."""
+
+import numpy as np
+
+from ..controllers import controllers_of
+from ..linearize import global_index
+from .blueprints import log_view_coordinates, run_layout
+from .modes import log_mode_shapes
+from .names import coordinate_names
+from .plots import SignalLog
+from .scene import Scene
+from .streams import add_views, time_column
+
+
+class RunLog:
+    """Logs one run of ``exumodal.simulate`` into a stream.
+
+    Parameters
+    ----------
+    stream : rerun.RecordingStream
+        The recording.
+    mbs : exudyn.MainSystem
+        The system (assembled, with its recording sensors).
+    entity : str
+        The run's entity path (checked).
+    step : float
+        The time step [s].
+    scene_rate : float or None
+        Frames of the 3-D scene per second of simulated time; None: no scene.
+    """
+
+    def __init__(self, stream, mbs, entity, step, scene_rate):
+        self.stream, self.mbs, self.entity = stream, mbs, entity
+        self.names = coordinate_names(mbs)
+        controllers = [(c.name, global_index(mbs, *c.sensor_coordinate)) for c in controllers_of(mbs)]
+        self.signals = SignalLog(stream, entity, self.names, controllers)
+        self.scene = None
+        if scene_rate is not None:
+            self.scene = Scene(mbs)
+            log_view_coordinates(stream, f"{entity}/scene", self.scene)
+            self.scene.log_static(stream, f"{entity}/scene")
+            self.every = max(1, round(1.0 / (scene_rate * step)))
+        self.rows = 0  # rows logged so far
+
+    def send(self, block, last=False):
+        """Log the next rows of the run (a :class:`exumodal.TimeHistory`); ``last``: the run's final block."""
+        self.signals.send(block)
+        if self.scene is not None and len(block):
+            rows = np.arange(len(block))
+            frames = rows[(self.rows + rows) % self.every == 0]
+            if last and (frames.size == 0 or frames[-1] != rows[-1]):
+                frames = np.append(frames, rows[-1])  # the final state, whatever the rate
+            if frames.size:
+                evaluated = self.scene.evaluate(block.coordinates[frames])
+                evaluated.send(self.stream, f"{self.entity}/scene", time_column(block.time[frames]), block.controller_references[frames])
+        self.rows += len(block)
+
+    def finish(self, history, t_end):
+        """Log the modes along the run (``history.modes``) and add the run's views to the stream's blueprint."""
+        layouts = []
+        if history.modes:
+            self.signals.send_frequencies(history.modes)
+            for time, result in history.modes:
+                row = int(np.argmin(np.abs(history.time - time)))
+                entity = f"{self.entity}/mode_shapes/t{time:g}s"
+                layout, _ = log_mode_shapes(self.stream, self.scene or Scene(self.mbs), result, entity, history.coordinates[row], owner="simulate")
+                layouts.append(layout)
+        views = self.signals.views(0.0, t_end, bool(history.modes))
+        add_views(self.stream, run_layout(self.entity, self.scene, views))
+        for layout in layouts:
+            add_views(self.stream, layout)

@@ -1,0 +1,126 @@
+"""Rerun recordings of exumodal: files, the ``time`` timeline, checked entity paths, the growing default blueprint.
+
+exumodal writes with its own ``rerun.RecordingStream``, never with Rerun's
+global recording. Every run or mode set logged into a stream adds its views to
+the stream's default blueprint, so that a file holding several runs (Table 1's
+six) shows each in a tab of its own without the caller writing a blueprint.
+"""
+
+import os
+import re
+import uuid
+import warnings
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from ..errors import InputTypeError, OutputPathError, ParameterError, RerunDisabledWarning
+
+APPLICATION_ID = "exumodal"
+
+# the parts Rerun takes without escaping: letters, digits, '_', '-', '.'
+_ENTITY_PATH = re.compile(r"[A-Za-z0-9_.\-]+(/[A-Za-z0-9_.\-]+)*")
+
+# the views logged so far into each recording (by its recording id, a fresh uuid4 per stream)
+_VIEWS = {}
+
+
+def disabled():
+    """True if ``RERUN=off`` (or 0, false, no) in the environment disables Rerun."""
+    return os.environ.get("RERUN", "").strip().lower() in ("off", "0", "false", "no")
+
+
+def rerun_enabled(what):
+    """Return False, with a :class:`RerunDisabledWarning` naming ``what``, if ``RERUN=off`` disables Rerun."""
+    if disabled():
+        warnings.warn(f"{what}: RERUN={os.environ['RERUN']} in the environment: nothing is written to Rerun", RerunDisabledWarning, stacklevel=3)
+        return False
+    return True
+
+
+def entity_path(owner, name, value):
+    """Return ``value`` if it is a Rerun entity path exumodal writes as given, or raise naming ``owner`` and ``name``.
+
+    An entity path is one or more parts of letters, digits, ``_``, ``-``
+    and ``.`` separated by single slashes, e.g. ``"one_dof/VI"``: no empty
+    part (``""``, ``"/lead/"``, ``"a//b"``) and no character Rerun would
+    have to escape (``"a b"``).
+    """
+    if not isinstance(value, str):
+        raise InputTypeError(f"{owner}: {name} must be a Rerun entity path (a str such as 'one_dof/VI'), got {value!r} ({type(value).__name__})")
+    if not _ENTITY_PATH.fullmatch(value):
+        raise ParameterError(
+            f"{owner}: {name} must be a Rerun entity path such as 'one_dof/VI': parts of letters, digits, '_', '-', '.' "
+            f"separated by single '/', without a leading or trailing '/', got {value!r}"
+        )
+    return value
+
+
+def recording_stream(owner, recording):
+    """Return ``recording`` if it is a ``rerun.RecordingStream``, or raise an :class:`InputTypeError` naming ``owner``."""
+    if not isinstance(recording, rr.RecordingStream):
+        raise InputTypeError(f"{owner}: recording must be a rerun.RecordingStream, got {type(recording).__name__}")
+    return recording
+
+
+def open_file(path, blueprint=None):
+    """Open a new Rerun recording saved to ``path``; the caller calls ``.disconnect()`` to complete the file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The .rrd file; created (or replaced) now, so that an unwritable path
+        fails before any work is done.
+    blueprint : rerun.blueprint.Blueprint, optional
+        Stored in the file as its default view. Default: the views of what
+        exumodal logs into the stream (see :func:`add_views`).
+
+    Returns
+    -------
+    rerun.RecordingStream or None
+        None if ``RERUN=off`` disables writing (with a warning).
+
+    Raises
+    ------
+    OutputPathError
+        If the file cannot be written.
+    """
+    path = Path(path)
+    if not rerun_enabled(f"Rerun file {str(path)!r}"):
+        return None
+    try:
+        path.open("wb").close()
+    except OSError as error:
+        raise OutputPathError(f"cannot write the Rerun file {str(path)!r}: {error.strerror}") from error
+    stream = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()))
+    stream.save(path, default_blueprint=blueprint)
+    return stream
+
+
+def add_views(stream, container, timeline=None):
+    """Add a tab of views to the stream's default blueprint and send the blueprint.
+
+    Parameters
+    ----------
+    stream : rerun.RecordingStream
+        The recording.
+    container : rerun.blueprint.Container
+        The views of one run or one set of modes, e.g. ``rrb.Horizontal(...)``.
+    timeline : str, optional
+        A timeline to select and play in a loop when the viewer opens
+        (e.g. ``"mode_phase"``); the first content of a stream decides.
+    """
+    views, selected = _VIEWS.setdefault(stream.get_recording_id(), ([], [timeline]))
+    views.append(container)
+    root = views[0] if len(views) == 1 else rrb.Tabs(*views)
+    parts = [root]
+    if selected[0] is not None:
+        parts.append(rrb.TimePanel(timeline=selected[0], play_state="playing", loop_mode="all"))
+    stream.send_blueprint(rrb.Blueprint(*parts, collapse_panels=True), make_active=False, make_default=True)
+
+
+def time_column(seconds, timeline="time"):
+    """A duration timeline in whole nanoseconds, rounded (Rerun would truncate 2.0315 s to 2.031499999 s)."""
+    return rr.TimeColumn(timeline, duration=np.round(np.asarray(seconds, dtype=float) * 1e9).astype("timedelta64[ns]"))
