@@ -22,9 +22,9 @@ from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_s
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)
 SENSORS_KEY = "exumodal.sensors"
-#: Exudyn integrates a run in blocks, each logged to Rerun while the next is integrated: the first block's
-#: steps, the least steps of a block, the wall time [s] a block aims at, the most blocks of a run
-FIRST_BLOCK, LEAST_BLOCK, BLOCK_SECONDS, MOST_BLOCKS = 1000, 1000, 0.25, 10
+#: Exudyn integrates a run in blocks, each logged to Rerun (and shown in the progress bar) while the next
+#: is integrated: the first block's steps, the least steps of a block, the wall time [s] a block aims at
+FIRST_BLOCK, LEAST_BLOCK, BLOCK_SECONDS = 1000, 1000, 0.25
 
 
 @dataclass(frozen=True)
@@ -116,62 +116,55 @@ def _settings(base, t_end, steps, spectral_radius):
 
 
 class _Recorder:
-    """Turns the sensors' stored data of a block of steps into a TimeHistory."""
+    """Collects the sensors' stored data of each block of steps into the run's arrays (allocated once)."""
 
-    def __init__(self, mbs, sensors):
+    def __init__(self, mbs, sensors, steps):
         self.mbs, self.sensors = mbs, sensors
         self.labels, self.names = coordinate_labels(mbs), coordinate_names(mbs)
         self.columns = {node: np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int) for node in sensors}
         self.controllers = controllers_of(mbs)
         self.sensed = [global_index(mbs, *controller.sensor_coordinate) for controller in self.controllers]
+        rows, n, m = steps + 1, len(self.labels), len(self.controllers)
+        self.time, self.coordinates, self.velocities = np.zeros(rows), np.zeros((rows, n)), np.zeros((rows, n))
+        self.forces, self.references = np.zeros((rows, m)), np.zeros((rows, m))
+        self.filled = 0
 
     def block(self, skip):
-        """The rows stored since the last solve (Exudyn resets the sensors' storage), without the first ``skip``."""
-        mbs, n = self.mbs, len(self.labels)
-        stored = {node: [np.atleast_2d(mbs.GetSensorStoredData(sensor))[skip:] for sensor in pair] for node, pair in self.sensors.items()}
+        """The rows stored since the last solve (Exudyn resets the sensors' storage), without the first ``skip``,
+        up to the first non-finite one; (the rows as a TimeHistory, whether a non-finite row ended them)."""
+        stored = {node: [np.atleast_2d(self.mbs.GetSensorStoredData(sensor))[skip:] for sensor in pair] for node, pair in self.sensors.items()}
         rows = min((len(data[0]) for data in stored.values()), default=0)
-        time = next(iter(stored.values()))[0][:rows, 0] if stored else np.zeros(0)
-        coordinates, velocities = np.zeros((rows, n)), np.zeros((rows, n))
+        rows = min(rows, len(self.time) - self.filled)
+        block = slice(self.filled, self.filled + rows)
+        if stored:
+            self.time[block] = next(iter(stored.values()))[0][:rows, 0]
         for node, (position_data, velocity_data) in stored.items():
-            coordinates[:, self.columns[node]] = position_data[:rows, 1:]
-            velocities[:, self.columns[node]] = velocity_data[:rows, 1:]
-        forces = np.zeros((rows, len(self.controllers)))
-        references = np.zeros((rows, len(self.controllers)))
+            self.coordinates[block, self.columns[node]] = position_data[:rows, 1:]
+            self.velocities[block, self.columns[node]] = velocity_data[:rows, 1:]
+        finite = np.all(np.isfinite(self.coordinates[block]), axis=1) & np.all(np.isfinite(self.velocities[block]), axis=1)
+        diverged = not finite.all()
+        if diverged:
+            block = slice(self.filled, self.filled + int(np.argmin(finite)))
+        time = self.time[block]
         for i, (controller, sensed) in enumerate(zip(self.controllers, self.sensed)):
-            forces[:, i] = controller.force(time, coordinates[:, sensed], velocities[:, sensed])
-            references[:, i] = controller.reference_at(time)[0]
+            self.forces[block, i] = controller.force(time, self.coordinates[block, sensed], self.velocities[block, sensed])
+            self.references[block, i] = controller.reference_at(time)[0]
+        self.filled = block.stop
+        return self.history(block), diverged
+
+    def history(self, rows=None):
+        """The rows ``rows`` (default: all recorded so far) as a TimeHistory (views of the run's arrays)."""
+        rows = slice(0, self.filled) if rows is None else rows
         return TimeHistory(
-            time=time,
-            coordinates=coordinates,
-            velocities=velocities,
+            time=self.time[rows],
+            coordinates=self.coordinates[rows],
+            velocities=self.velocities[rows],
             labels=self.labels,
             names=self.names,
             controller_names=tuple(controller.name for controller in self.controllers),
-            controller_forces=forces,
-            controller_references=references,
+            controller_forces=self.forces[rows],
+            controller_references=self.references[rows],
         )
-
-
-def _joined(blocks):
-    """One TimeHistory of consecutive blocks."""
-    fields = ("time", "coordinates", "velocities", "controller_forces", "controller_references")
-    return dataclasses.replace(blocks[0], **{name: np.concatenate([getattr(block, name) for block in blocks]) for name in fields})
-
-
-def _first_non_finite(history):
-    bad = ~(np.all(np.isfinite(history.coordinates), axis=1) & np.all(np.isfinite(history.velocities), axis=1))
-    return int(np.argmax(bad)) if bad.any() else None
-
-
-def _truncated(history, rows):
-    return dataclasses.replace(
-        history,
-        time=history.time[:rows],
-        coordinates=history.coordinates[:rows],
-        velocities=history.velocities[:rows],
-        controller_forces=history.controller_forces[:rows],
-        controller_references=history.controller_references[:rows],
-    )
 
 
 def _modes_along(mbs, history, times):
@@ -336,29 +329,27 @@ def simulate(
     failure = cause = None
     try:
         log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
-        recorder = _Recorder(mbs, sensors)
-        blocks, done, size = [], 0, min(FIRST_BLOCK, steps)
+        recorder = _Recorder(mbs, sensors, steps)
+        done, size = 0, min(FIRST_BLOCK, steps)
         while done < steps and failure is None:
             size = min(size, steps - done)
             started = clock.perf_counter()
             failure, cause = _solve_block(mbs, solver_settings, done * step, size, step)
             failed_at = mbs.systemData.GetTime()
-            block = recorder.block(skip=1 if blocks else 0)  # a later block's first row is the previous block's last
-            bad_row = _first_non_finite(block)
-            if bad_row is not None:
-                failed_at, block = block.time[bad_row], _truncated(block, bad_row)
+            block, diverged = recorder.block(skip=1 if done else 0)  # a later block's first row is the previous block's last
+            if diverged:
+                failed_at = recorder.time[recorder.filled]
                 failure = failure or "the solution became non-finite"
-            blocks.append(block)
             done += size
             if log is not None:
                 log.send(block, last=failure is not None or done == steps)
             if bar is not None:
                 bar.update(size)
                 bar.set_postfix_str(f"t = {done * step:.4g} of {t_end:g} s", refresh=False)
-            # blocks of about BLOCK_SECONDS of wall time, at least MOST_BLOCKS of them for overlap with the logging
+            # blocks of about BLOCK_SECONDS of wall time: each block costs a solver start and a Rerun call per entity
             per_step = max(clock.perf_counter() - started, 1e-9) / size
-            size = max(LEAST_BLOCK, min(int(BLOCK_SECONDS / per_step), -(-steps // MOST_BLOCKS)))
-        history = _joined(blocks)
+            size = max(LEAST_BLOCK, int(BLOCK_SECONDS / per_step))
+        history = recorder.history()
         if failure is None and modal_at:
             history = dataclasses.replace(history, modes=_modes_along(mbs, history, modal_at))
         if log is not None:

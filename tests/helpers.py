@@ -42,19 +42,40 @@ def upper_half(eigenvalues):
 
 
 def read_rrd(path):
-    """Read a Rerun file back with Rerun's own reader: {entity path: (times [s], values)} of its scalar series."""
+    """Read a Rerun file back with Rerun's own reader: {"<entity path>/<series name>": (times [s], values)} of its scalar series.
+
+    exumodal logs a group (coordinates, velocities, ...) as one entity with a row of scalars per
+    time and the series' names in a static ``SeriesLines``; each column becomes one series here.
+    """
     import rerun as rr
 
-    series = {}
+    names, columns = {}, {}
     for chunk in rr.chunk.RrdReader(str(path)).stream():
         batch = chunk.to_record_batch()
-        if "Scalars:scalars" not in batch.schema.names:
-            continue
-        times = batch.column("time").cast("int64").to_numpy() / 1e9
-        values = batch.column("Scalars:scalars").flatten().to_numpy()
-        previous = series.get(chunk.entity_path, (np.zeros(0), np.zeros(0)))
-        series[chunk.entity_path] = (np.concatenate([previous[0], times]), np.concatenate([previous[1], values]))
+        if "SeriesLines:names" in batch.schema.names:
+            names[chunk.entity_path] = batch.column("SeriesLines:names").to_pylist()[0]
+        if "Scalars:scalars" in batch.schema.names:
+            times = batch.column("time").cast("int64").to_numpy() / 1e9
+            rows = batch.column("Scalars:scalars").to_pylist()
+            columns.setdefault(chunk.entity_path, []).append((times, np.array(rows, dtype=float)))
+    series = {}
+    for entity, parts in columns.items():
+        times = np.concatenate([t for t, _ in parts])
+        values = np.concatenate([v for _, v in parts])
+        order = np.argsort(times, kind="stable")
+        for k, name in enumerate(names[entity]):
+            series[f"{entity}/{name}"] = (times[order], values[order, k])
     return series
+
+
+def rrd_entities(path):
+    """The entity paths of a Rerun file and the component columns logged to each (static and temporal), by Rerun's reader."""
+    import rerun as rr
+
+    entities = {}
+    for chunk in rr.chunk.RrdReader(str(path)).stream():
+        entities.setdefault(chunk.entity_path, set()).update(chunk.to_record_batch().schema.names)
+    return entities
 
 
 def rrd_verifies(path):

@@ -7,7 +7,7 @@ smaller than a series per value):
 ==============================  =====================================================
 ``<run>/coordinates``           every ODE2 coordinate, named after the Exudyn items
 ``<run>/velocities``            their velocities, same names
-``<run>/controllers/<name>``    per controller: the sensed coordinate and x_ref
+``<run>/controllers``           per controller: the sensed coordinate and x_ref
 ``<run>/controller_forces``     every controller's force kp (x_ref - x) + kd (v_ref - v)
 ``<run>/modes/frequencies``     per mode f_n and f_d [Hz] at the ``modal_at`` times
 ==============================  =====================================================
@@ -17,7 +17,6 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .names import path_part
 from .streams import time_column
 
 
@@ -38,13 +37,14 @@ class SignalLog:
 
     def __init__(self, stream, entity, names, controllers):
         self.stream, self.entity = stream, entity
-        self.controllers = tuple((name, f"{entity}/controllers/{path_part(name)}", column) for name, column in controllers)
+        self.controllers = tuple(controllers)
+        self.sensed = [column for _, column in self.controllers]
         stream.log(f"{entity}/coordinates", rr.SeriesLines(names=list(names)), static=True)
         stream.log(f"{entity}/velocities", rr.SeriesLines(names=list(names)), static=True)
-        for name, path, column in self.controllers:
-            stream.log(path, rr.SeriesLines(names=[f"{name}: {names[column]}", f"{name}: reference"]), static=True)
         if self.controllers:
-            stream.log(f"{entity}/controller_forces", rr.SeriesLines(names=[name for name, _, _ in self.controllers]), static=True)
+            tracking = [label for name, column in self.controllers for label in (f"{name}: {names[column]}", f"{name}: reference")]
+            stream.log(f"{entity}/controllers", rr.SeriesLines(names=tracking), static=True)
+            stream.log(f"{entity}/controller_forces", rr.SeriesLines(names=[name for name, _ in self.controllers]), static=True)
 
     def send(self, block):
         """Log the rows of a :class:`exumodal.TimeHistory` (a block of a run)."""
@@ -53,10 +53,10 @@ class SignalLog:
         times, send = time_column(block.time), self.stream.send_columns
         send(f"{self.entity}/coordinates", indexes=[times], columns=rr.Scalars.columns(scalars=block.coordinates))
         send(f"{self.entity}/velocities", indexes=[times], columns=rr.Scalars.columns(scalars=block.velocities))
-        for i, (_, path, column) in enumerate(self.controllers):
-            tracking = np.column_stack([block.coordinates[:, column], block.controller_references[:, i]])
-            send(path, indexes=[times], columns=rr.Scalars.columns(scalars=tracking))
         if self.controllers:
+            # sensed coordinate and reference side by side, per controller
+            tracking = np.stack([block.coordinates[:, self.sensed], block.controller_references], axis=2).reshape(len(block), -1)
+            send(f"{self.entity}/controllers", indexes=[times], columns=rr.Scalars.columns(scalars=tracking))
             send(f"{self.entity}/controller_forces", indexes=[times], columns=rr.Scalars.columns(scalars=block.controller_forces))
 
     def send_frequencies(self, modes):

@@ -31,8 +31,11 @@ import math
 import exudyn as exu
 import exudyn.graphics
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 from exudyn.itemInterface import MarkerKinematicTreeRigid
+from rerun.components import LineStrip3DBatch
+from rerun.encodings import Vec3DBatch
 
 from ..controllers import controllers_of
 from ..linearize import global_index
@@ -277,16 +280,18 @@ class Scene:
             node = int(node)
             columns = mbs.systemData.GetNodeLTGODE2(node)
             candidates.append(_Point(lambda: mbs.GetNodeOutput(node, _POSITION, configuration=_V), columns))
-            for other in range(mbs.systemData.NumberOfObjects()):
-                item = mbs.GetObject(other)
-                if item["objectType"] in _MASS_POINTS | _RIGID_BODIES and int(item.get("nodeNumber", -1)) == node:
-                    candidates.append(_Point(lambda o=other: mbs.GetObjectOutputBody(o, _POSITION, [0.0, 0.0, 0.0], configuration=_V), columns))
+            for other in self._bodies_on_node.get(node, ()):
+                candidates.append(_Point(lambda o=other: mbs.GetObjectOutputBody(o, _POSITION, [0.0, 0.0, 0.0], configuration=_V), columns))
         for candidate in candidates:
             if _evaluable(candidate, mbs, self.base):
                 return candidate
         return None
 
     def _add_connectors(self, objects):
+        self._bodies_on_node = {}
+        for number, item in enumerate(objects):
+            if item["objectType"] in _MASS_POINTS | _RIGID_BODIES:
+                self._bodies_on_node.setdefault(int(item["nodeNumber"]), []).append(number)
         for item in objects:
             markers = item.get("markerNumbers")
             if markers is None or len(markers) != 2 or not item.get("Vshow", True):
@@ -322,18 +327,27 @@ class Scene:
                     break
 
     # ---- evaluation ------------------------------------------------------------------------
+    def _affine_map(self):
+        """positions = offset + q @ matrix for all affine points at once (zeros elsewhere), and the other points' indices."""
+        if getattr(self, "_map", None) is None:
+            offset, matrix = np.zeros(3 * len(self.points)), np.zeros((len(self.base), 3 * len(self.points)))
+            asked = []
+            for i, point in enumerate(self.points):
+                if point.affine is None:
+                    asked.append(i)
+                    continue
+                p0, J, q0 = point.affine
+                offset[3 * i : 3 * i + 3] = p0 - J @ q0
+                matrix[point.columns, 3 * i : 3 * i + 3] = J.T
+            self._map = (offset, matrix, asked)
+        return self._map
+
     def evaluate(self, coordinates):
         """Positions of every point (frames x points x 3) and poses of every body (translations, rotations) at each row of ``coordinates``."""
         coordinates = np.atleast_2d(np.asarray(coordinates, dtype=float))
         frames = len(coordinates)
-        positions = np.zeros((frames, len(self.points), 3))
-        asked = []
-        for i, point in enumerate(self.points):
-            if point.affine is None:
-                asked.append(i)
-                continue
-            p0, J, q0 = point.affine
-            positions[:, i] = p0 + (coordinates[:, point.columns] - q0) @ J.T
+        offset, matrix, asked = self._affine_map()
+        positions = (offset + coordinates @ matrix).reshape(frames, len(self.points), 3)
         translations, rotations = np.zeros((frames, len(self.bodies), 3)), np.zeros((frames, len(self.bodies), 3, 3))
         if asked or self.bodies:
             set_state = self.mbs.systemData.SetODE2Coordinates
@@ -364,10 +378,10 @@ class Scene:
         for path, kind, radius, present in (("beams", "beam", 0.006, self.beams), ("connectors", "connector", 0.003, self.connectors)):
             if present:
                 stream.log(f"{base}/{path}", rr.LineStrips3D.from_fields(radii=radius * size, colors=[color(kind)]), static=True)
-        for controller, _, _, _ in self.controllers:
-            path = f"{base}/controllers/{path_part(controller.name)}"
-            labels = [f"{controller.name}: sensed", f"{controller.name}: reference"]
-            stream.log(path, rr.Points3D.from_fields(radii=0.015 * size, colors=[color("sensed"), color("reference")], labels=labels), static=True)
+        if self.controllers:
+            labels = [f"{c.name}: {role}" for c, _, _, _ in self.controllers for role in ("sensed", "reference")]
+            colors = [color(role) for _ in self.controllers for role in ("sensed", "reference")]
+            stream.log(f"{base}/controllers", rr.Points3D.from_fields(radii=0.015 * size, colors=colors, labels=labels), static=True)
         if ghost:
             return
         if self.ground_points:
@@ -391,6 +405,15 @@ class Scene:
         stream.log(path, rr.Mesh3D(vertex_positions=corners, triangle_indices=[[0, 1, 2], [0, 2, 3]], albedo_factor=_COLORS["ground"]), static=True)
 
 
+def _strips(points, length):
+    """Consecutive strips of ``length`` points each as Rerun's LineStrip3D arrow array (offsets computed at once, not per strip)."""
+    offsets = np.arange(0, len(points) + 1, length, dtype=np.int32)
+    # Rerun stores 32-bit positions: beyond their range (a diverged run) show the largest value instead of overflowing
+    limit = np.finfo(np.float32).max
+    inner = Vec3DBatch(np.clip(points, -limit, limit)).as_arrow_array()
+    return pa.ListArray.from_arrays(offsets, inner, type=LineStrip3DBatch._ARROW_DATATYPE)
+
+
 class _Frames:
     """The scene evaluated at a sequence of coordinates: point positions and body poses per frame."""
 
@@ -403,7 +426,9 @@ class _Frames:
 
     def send(self, stream, base, index, references=None):
         """Log the frames at the rows of ``index`` (a ``rr.TimeColumn``); ``references``: x_ref per frame and controller."""
-        scene, frames, positions = self.scene, len(self), self.positions
+        scene, frames = self.scene, len(self)
+        limit = np.finfo(np.float32).max  # Rerun stores 32-bit positions: clip what a diverged run leaves beyond
+        positions = np.clip(self.positions, -limit, limit)
         for j, body in enumerate(scene.bodies):
             stream.send_columns(
                 f"{base}/bodies/{path_part(body.name)}",
@@ -417,15 +442,14 @@ class _Frames:
             start += count
         for path, strips, length in (("beams", len(scene.beams), BEAM_SAMPLES), ("connectors", len(scene.connectors), 2)):
             if strips:
-                lines = positions[:, start : start + strips * length].reshape(frames * strips, length, 3)
+                lines = _strips(positions[:, start : start + strips * length].reshape(frames * strips * length, 3), length)
                 stream.send_columns(f"{base}/{path}", indexes=[index], columns=rr.LineStrips3D.columns(strips=lines).partition([strips] * frames))
             start += strips * length
-        for i, (controller, _, direction, column) in enumerate(scene.controllers):
-            sensed = positions[:, start + i]
-            x_ref = references[:, i] if references is not None else self.coordinates[:, column]
-            reference = sensed + np.outer(x_ref - self.coordinates[:, column], direction)
-            stream.send_columns(
-                f"{base}/controllers/{path_part(controller.name)}",
-                indexes=[index],
-                columns=rr.Points3D.columns(positions=np.stack([sensed, reference], axis=1).reshape(-1, 3)).partition([2] * frames),
-            )
+        if scene.controllers:
+            columns = [column for _, _, _, column in scene.controllers]
+            directions = np.array([direction for _, _, direction, _ in scene.controllers])
+            sensed = positions[:, start : start + len(columns)]
+            x_ref = references if references is not None else self.coordinates[:, columns]
+            reference = sensed + (x_ref - self.coordinates[:, columns])[:, :, None] * directions[None, :, :]
+            points = np.stack([sensed, reference], axis=2).reshape(-1, 3)  # per frame: sensed, reference of each controller
+            stream.send_columns(f"{base}/controllers", indexes=[index], columns=rr.Points3D.columns(positions=points).partition([2 * len(columns)] * frames))
