@@ -8,7 +8,10 @@ about 1 Hz, and the azimuth mode slows down as the dish rises, because the
 dish's inertia about the vertical axis grows from m R^2 / 4 (at the horizon)
 to m R^2 / 2 (at the zenith).
 
-Replay the pass with ``rerun radar.rrd``.
+Replay the pass with ``rerun radar.rrd``: the radar in 3-D with the satellite
+(a point at a fixed distance in its direction, from the pass's angles) and the
+dish's line of sight (an arrow along Exudyn's boresight of the dish), the
+tracking plots, and, on the ``mode_phase`` timeline, the modes along the pass.
 """
 
 import math
@@ -16,14 +19,36 @@ import sys
 
 import exudyn as exu
 import numpy as np
+import rerun as rr
 
 import exumodal
+import exumodal.rerun
 from exumodal.models import radar
 
 #: a 500 km orbit (7.6 km/s) culminating at 80 deg elevation, 45 s after the start
 PASS = radar.SatellitePass.from_orbit(altitude=500e3, speed=7.6e3, max_elevation=math.radians(80.0), culmination_time=45.0)
 #: the tracking run: the pass's 90 s around the culmination, with a step that resolves the 3 Hz mast
 DURATION, STEP = 90.0, 5e-3
+#: the satellite and the line of sight are drawn this far from the dish [m], 30 frames per second of the pass
+SIGHT_DISTANCE, SIGHT_RATE = 4.0, 30.0
+
+
+def log_line_of_sight(stream, mbs, handles, history, entity="radar"):
+    """Add the satellite and the dish's line of sight to the run's 3-D scene (``<entity>/scene``)."""
+    rows = np.arange(0, len(history), max(1, round(1.0 / (SIGHT_RATE * STEP))))
+    centre, sight, satellite = [], [], []
+    for row in rows:
+        mbs.systemData.SetODE2Coordinates(history.coordinates[row], configuration=exu.ConfigurationType.Visualization)
+        centre.append(mbs.GetMarkerOutput(handles.dish, exu.OutputVariableType.Position, configuration=exu.ConfigurationType.Visualization))
+        sight.append(handles.boresight(mbs, exu.ConfigurationType.Visualization))
+        azimuth, elevation = PASS.azimuth(history.time[row])[0], PASS.elevation(history.time[row])[0]
+        satellite.append([-math.sin(azimuth) * math.cos(elevation), math.cos(azimuth) * math.cos(elevation), math.sin(elevation)])
+    centre, sight, satellite = np.array(centre), np.array(sight), np.array(satellite)
+    times = exumodal.rerun.time_column(history.time[rows])
+    stream.log(f"{entity}/scene/satellite", rr.Points3D.from_fields(radii=0.25, colors=[(255, 210, 0)], labels=["satellite"]), static=True)
+    stream.send_columns(f"{entity}/scene/satellite", indexes=[times], columns=rr.Points3D.columns(positions=centre + SIGHT_DISTANCE * satellite))
+    stream.log(f"{entity}/scene/line_of_sight", rr.Arrows3D.from_fields(radii=0.05, colors=[(255, 120, 0)]), static=True)
+    stream.send_columns(f"{entity}/scene/line_of_sight", indexes=[times], columns=rr.Arrows3D.columns(origins=centre, vectors=SIGHT_DISTANCE * sight))
 
 
 def dominated_by(modes, label):
@@ -49,7 +74,14 @@ def main(rrd="radar.rrd"):
     mbs = container.AddSystem()
     handles = radar.build(mbs, azimuth_reference=PASS.azimuth, elevation_reference=PASS.elevation)
     times = [0.0, DURATION / 4, DURATION / 2]
-    history = exumodal.simulate(mbs, DURATION, STEP, rrd=rrd, entity="radar", modal_at=times)
+    stream = exumodal.rerun.open_file(rrd)  # None with RERUN=off
+    try:
+        history = exumodal.simulate(mbs, DURATION, STEP, recording=stream, entity="radar", modal_at=times)
+        if stream is not None:
+            log_line_of_sight(stream, mbs, handles, history)
+    finally:
+        if stream is not None:
+            stream.disconnect()
     azimuth = history.coordinates[:, history.column(handles.label("azimuth"))]
     elevation = history.coordinates[:, history.column(handles.label("elevation"))]
     tracking_error = (

@@ -59,8 +59,10 @@ import math
 from dataclasses import dataclass
 
 import exudyn as exu
+import exudyn.graphics as graphics
 import numpy as np
 from exudyn.itemInterface import (
+    MarkerKinematicTreeRigid,
     MarkerNodeCoordinate,
     NodeGenericODE2,
     NodePointGround,
@@ -73,6 +75,7 @@ from exumodal.checks import nonnegative_number, positive_number, real_number
 from exumodal.controllers import PDController
 from exumodal.errors import InputTypeError, ParameterError
 from exumodal.linearize import CoordinateLabel
+from exumodal.rerun.scene import LINK_GRAPHICS_KEY
 
 #: the coordinates of the radar's node, in order (``torsion`` only with a torsion stiffness)
 COORDINATES = ("torsion", "bend_x", "bend_y", "azimuth", "elevation")
@@ -102,6 +105,9 @@ class Radar:
         A ``MarkerNodeCoordinate`` per coordinate, in the same order.
     springs : tuple of int
         The mast's ``CoordinateSpringDamper`` objects (bend_x, bend_y[, torsion]).
+    dish : int
+        A ``MarkerKinematicTreeRigid`` at the dish's centre (on the elevation
+        axis), in the dish's frame: its boresight is the frame's y axis.
     azimuth_controller, elevation_controller : PDController
         The servos, named ``"azimuth"`` and ``"elevation"``.
     """
@@ -111,6 +117,7 @@ class Radar:
     coordinate_names: tuple
     markers: tuple
     springs: tuple
+    dish: int
     azimuth_controller: PDController
     elevation_controller: PDController
 
@@ -123,6 +130,11 @@ class Radar:
     def marker(self, name):
         """The ``MarkerNodeCoordinate`` of coordinate ``name``."""
         return self.markers[self.coordinate(name)]
+
+    def boresight(self, mbs, configuration=exu.ConfigurationType.Current):
+        """The dish's line of sight, a unit vector from Exudyn's pose of the dish (mast deflection included)."""
+        rotation = np.asarray(mbs.GetMarkerOutput(self.dish, exu.OutputVariableType.RotationMatrix, configuration=configuration)).reshape(3, 3)
+        return rotation[:, 1]
 
     def label(self, name):
         """The :class:`exumodal.CoordinateLabel` of coordinate ``name`` (for ``TimeHistory.column``, mode shapes)."""
@@ -336,12 +348,14 @@ def build(
         start[names.index(name)], start_rates[names.index(name)] = initial[name]
     node = mbs.AddNode(
         NodeGenericODE2(
+            name="radar",
             referenceCoordinates=[0.0] * n,
             initialCoordinates=start.tolist(),
             initialCoordinates_t=start_rates.tolist(),
             numberOfODE2Coordinates=n,
         )
     )
+    link_graphics = _link_graphics(names, mast_height, elevation_height, dish_mass, dish_inertia)
     tree = mbs.AddObject(
         ObjectKinematicTree(
             name="radar",
@@ -354,10 +368,14 @@ def build(
             linkCOMs=exu.Vector3DList([links[name][2] for name in names]),
             linkInertiasCOM=exu.Matrix3DList([links[name][3] for name in names]),
             gravity=[0.0, 0.0, -gravity],
-            visualization=VObjectKinematicTree(show=False),
+            visualization=VObjectKinematicTree(show=True, graphicsDataList=link_graphics),
         )
     )
-    markers = tuple(int(mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=i))) for i in range(n))
+    # Exudyn does not give a kinematic tree's graphics back (GetObject): exumodal's 3-D scene finds them here
+    mbs.variables.setdefault(LINK_GRAPHICS_KEY, {})[int(tree)] = link_graphics
+    # each coordinate's marker carries the coordinate's name: plots and tables name it so (exumodal.rerun.names)
+    markers = tuple(int(mbs.AddMarker(MarkerNodeCoordinate(name=name, nodeNumber=node, coordinate=i))) for i, name in enumerate(names))
+    dish = mbs.AddMarker(MarkerKinematicTreeRigid(name="dish", objectNumber=tree, linkNumber=n - 1, localPosition=[0.0, 0.0, 0.0]))
     ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
     supports = [("bend_x", mast_stiffness[0], mast_damping[0]), ("bend_y", mast_stiffness[1], mast_damping[1])]
     if torsion:
@@ -392,9 +410,34 @@ def build(
         coordinate_names=names,
         markers=markers,
         springs=springs,
+        dish=int(dish),
         azimuth_controller=controllers["azimuth"],
         elevation_controller=controllers["elevation"],
     )
+
+
+def _link_graphics(names, mast_height, elevation_height, dish_mass, dish_inertia):
+    """Exudyn graphics of each link in its joint frame: the mast, the turntable with its yoke, the dish with its feed.
+
+    The dish is a thin disk whose radius follows from its inertia about the
+    boresight, m R^2 / 2; the mast's foot is at the origin.
+    """
+    radius = math.sqrt(2.0 * dish_inertia[1] / dish_mass)
+    grey, dark, white = [0.6, 0.6, 0.62, 1.0], [0.25, 0.27, 0.3, 1.0], [0.92, 0.92, 0.95, 1.0]
+    parts = {name: [] for name in names}
+    parts["bend_y"] = [graphics.Cylinder(pAxis=[0.0, 0.0, 0.0], vAxis=[0.0, 0.0, mast_height], radius=0.3, color=grey, nTiles=24)]
+    yoke = max(elevation_height, 0.3)
+    parts["azimuth"] = [
+        graphics.Cylinder(pAxis=[0.0, 0.0, 0.0], vAxis=[0.0, 0.0, 0.25], radius=0.7, color=dark, nTiles=24),
+        graphics.Brick(centerPoint=[-(radius + 0.15), 0.0, yoke / 2], size=[0.2, 0.4, yoke], color=dark),
+        graphics.Brick(centerPoint=[radius + 0.15, 0.0, yoke / 2], size=[0.2, 0.4, yoke], color=dark),
+    ]
+    parts["elevation"] = [
+        graphics.Cylinder(pAxis=[0.0, -0.1, 0.0], vAxis=[0.0, 0.2, 0.0], radius=radius, color=white, nTiles=48),
+        graphics.Cylinder(pAxis=[0.0, 0.1, 0.0], vAxis=[0.0, 0.5 * radius, 0.0], radius=0.05, color=dark, nTiles=8),
+        graphics.Cylinder(pAxis=[-(radius + 0.05), 0.0, 0.0], vAxis=[2 * radius + 0.1, 0.0, 0.0], radius=0.08, color=dark, nTiles=12),
+    ]
+    return [parts[name] for name in names]
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ def camera(scene):
         direction = 1.0 * side - 1.6 * front + 0.7 * up
     else:
         up, direction = np.array([0.0, 1.0, 0.0]), np.array([0.25, 0.35, 1.6])
-    position = scene.center + 1.1 * scene.size * direction / np.linalg.norm(direction) * 1.6
+    position = scene.center + 1.2 * scene.size * direction / np.linalg.norm(direction)
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=scene.center, eye_up=up)
 
 

@@ -34,11 +34,8 @@ def _world_points(frames):
     """Every point and every body vertex (mesh or inertia box) of each frame, frames x points x 3."""
     scene, parts = frames.scene, [frames.positions]
     for j, body in enumerate(scene.bodies):
-        vertices = body.mesh[0] if body.mesh is not None else None
-        if vertices is not None:
-            parts.append(np.einsum("fij,vj->fvi", frames.rotations[:, j], vertices) + frames.translations[:, j, None, :])
-        else:
-            parts.append(frames.translations[:, j, None, :])
+        vertices = body.vertices(scene.size)
+        parts.append(np.einsum("fij,vj->fvi", frames.rotations[:, j], vertices) + frames.translations[:, j, None, :])
     return np.concatenate(parts, axis=1)
 
 

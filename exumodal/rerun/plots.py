@@ -42,7 +42,7 @@ class SignalLog:
         stream.log(f"{entity}/coordinates", rr.SeriesLines(names=list(names)), static=True)
         stream.log(f"{entity}/velocities", rr.SeriesLines(names=list(names)), static=True)
         if self.controllers:
-            tracking = [label for name, column in self.controllers for label in (f"{name}: {names[column]}", f"{name}: reference")]
+            tracking = [label for name, column in self.controllers for label in (f"{name}: sensed {names[column]}", f"{name}: reference")]
             stream.log(f"{entity}/controllers", rr.SeriesLines(names=tracking), static=True)
             stream.log(f"{entity}/controller_forces", rr.SeriesLines(names=[name for name, _ in self.controllers]), static=True)
 

@@ -45,6 +45,9 @@ _V = exu.ConfigurationType.Visualization
 _POSITION, _ROTATION = exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix
 #: the key under which the scene keeps its kinematic-tree link markers in ``mbs.variables`` (reused)
 MARKERS_KEY = "exumodal.scene_markers"
+#: where a model puts the graphics of its kinematic trees' links, {tree object number: [graphics data list per link]}
+#: in ``mbs.variables``: Exudyn's ``GetObject`` does not give a kinematic tree's ``graphicsDataList`` back
+LINK_GRAPHICS_KEY = "exumodal.link_graphics"
 #: centre-line samples per beam element
 BEAM_SAMPLES = 9
 
@@ -92,34 +95,30 @@ def _at(mbs, q, evaluate):
     return np.asarray(evaluate(), dtype=float)
 
 
-def _box(center, half_sizes, rotation=np.eye(3)):
-    """Vertices and triangles of a box (an inertia box, a marker)."""
-    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * half_sizes
-    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    triangles = [(a, b, c) for a, b, c, d in faces] + [(a, c, d) for a, b, c, d in faces]
-    return np.asarray(center) + corners @ np.asarray(rotation).T, np.array(triangles)
-
-
 def _inertia_box(mass, inertia, center, size):
-    """The uniform box with this mass and inertia about its centre (principal axes); a small cube if there is none."""
+    """The uniform box with this mass and inertia about its centre (principal axes), as a mesh; a small cube if there is none."""
     inertia = np.asarray(inertia, dtype=float)
+    axes, edges = np.eye(3), np.full(3, 0.04 * size)
     if mass > 0 and inertia.shape == (3, 3) and np.trace(inertia) > 0:
         moments, axes = np.linalg.eigh(inertia)
         # I_x = m (b^2 + c^2) / 12, ...: edge^2 = 6 (I_y + I_z - I_x) / m
         edges = np.sqrt(np.maximum(6.0 * (moments.sum() - 2.0 * moments) / mass, (0.01 * size) ** 2))
-        return _box(center, edges / 2, axes)
-    return _box(center, np.full(3, 0.02 * size))
+    vertices, triangles, normals, colors = _graphics_mesh([exudyn.graphics.Brick(centerPoint=[0.0, 0.0, 0.0], size=list(edges), color=list(np.array(_COLORS["body"]) / 255))])
+    return vertices @ axes.T + np.asarray(center), triangles, normals @ axes.T, colors
 
 
 def _graphics_mesh(graphics):
-    """Vertices, triangles, vertex colours (RGBA 0-255) of the triangle lists in an Exudyn graphics data list."""
+    """Vertices, triangles, vertex normals, vertex colours (RGBA 0-255) of the triangle lists in an Exudyn graphics data list."""
     parts = [item for item in graphics or () if isinstance(item, dict) and item.get("type") == "TriangleList"]
-    vertices, triangles, colors, offset = [], [], [], 0
+    vertices, triangles, normals, colors, offset = [], [], [], [], 0
     for item in parts:
         points, trigs = exudyn.graphics.ToPointsAndTrigs(item)
         points = np.asarray(points, dtype=float).reshape(-1, 3)
+        trigs = np.asarray(trigs, dtype=int).reshape(-1, 3)
         vertices.append(points)
-        triangles.append(np.asarray(trigs, dtype=int).reshape(-1, 3) + offset)
+        triangles.append(trigs + offset)
+        given = np.asarray(item.get("normals", []), dtype=float).reshape(-1, 3)
+        normals.append(given if len(given) == len(points) else _vertex_normals(points, trigs))
         rgba = np.asarray(item.get("colors", []), dtype=float).reshape(-1, 4)
         if len(rgba) != len(points):
             rgba = np.tile(np.array(_COLORS["body"]) / 255.0, (len(points), 1))
@@ -127,7 +126,17 @@ def _graphics_mesh(graphics):
         offset += len(points)
     if not parts:
         return None
-    return np.concatenate(vertices), np.concatenate(triangles), np.concatenate(colors)
+    return np.concatenate(vertices), np.concatenate(triangles), np.concatenate(normals), np.concatenate(colors)
+
+
+def _vertex_normals(points, triangles):
+    """Area-weighted vertex normals of a triangle mesh (for lighting)."""
+    normals = np.zeros_like(points)
+    faces = np.cross(points[triangles[:, 1]] - points[triangles[:, 0]], points[triangles[:, 2]] - points[triangles[:, 0]])
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], faces)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
 
 class _Body:
@@ -136,6 +145,14 @@ class _Body:
     def __init__(self, name, position, rotation, mesh, inertia):
         self.name, self.position, self.rotation = name, position, rotation
         self.mesh, self.inertia = mesh, inertia  # inertia: (mass, 3x3, centre) for a box when there is no mesh
+
+    def drawn(self, size):
+        """The mesh (vertices, triangles, normals, colours): the body's graphics, else its inertia box for a scene of ``size``."""
+        return self.mesh if self.mesh is not None else _inertia_box(*self.inertia, size)
+
+    def vertices(self, size):
+        """The vertices of the drawn mesh in body coordinates."""
+        return self.drawn(size)[0]
 
 
 def _link_marker(mbs, tree, link):
@@ -186,10 +203,9 @@ class Scene:
         # the scene's extent at the initial coordinates: points, ground, body meshes (or inertia boxes) in place
         mbs.systemData.SetODE2Coordinates(base, configuration=_V)
         extent = [np.asarray(point.evaluate(), dtype=float).reshape(1, 3) for point in self.points + self.ground_points]
-        extent += [vertices for vertices, _, _ in self.ground_meshes]
+        extent += [mesh[0] for mesh in self.ground_meshes]
         for body in self.bodies:
-            vertices = body.mesh[0] if body.mesh is not None else _inertia_box(*body.inertia, 0.0)[0]
-            extent.append(vertices @ body.rotation().T + body.position())
+            extent.append(body.vertices(0.0) @ body.rotation().T + body.position())
         extent = np.concatenate(extent) if extent else np.zeros((1, 3))
         low, high = extent.min(axis=0), extent.max(axis=0)
         self.size = float(np.linalg.norm(high - low)) or 1.0
@@ -224,7 +240,7 @@ class Scene:
                     )
                 )
             elif kind == "KinematicTree":
-                graphics = item.get("VgraphicsDataList") or []
+                graphics = item.get("VgraphicsDataList") or mbs.variables.get(LINK_GRAPHICS_KEY, {}).get(number, [])
                 for link, mass in enumerate(item["linkMasses"]):
                     mesh = _graphics_mesh(graphics[link]) if link < len(graphics) else None
                     if mesh is None and not mass:
@@ -242,10 +258,10 @@ class Scene:
             elif kind == "Ground":
                 mesh = _graphics_mesh(item.get("VgraphicsData"))
                 if mesh is not None:
-                    vertices, triangles, colors = mesh
+                    vertices, triangles, normals, colors = mesh
                     rotation = np.asarray(item.get("referenceRotation", np.eye(3)), dtype=float).reshape(3, 3)
                     position = np.asarray(item.get("referencePosition", [0.0, 0.0, 0.0]), dtype=float)
-                    self.ground_meshes.append((vertices @ rotation.T + position, triangles, colors))
+                    self.ground_meshes.append((vertices @ rotation.T + position, triangles, normals @ rotation.T, colors))
             elif "length" in item and ("Beam" in kind or "Cable" in kind):
                 length = float(item["length"])
                 # geometrically exact beams are parametrized -L/2 ... L/2, ANCF elements 0 ... L
@@ -368,10 +384,11 @@ class Scene:
             return _COLORS["ghost"] if ghost else _COLORS[kind]
 
         for body in self.bodies:
-            vertices, triangles, colors = body.mesh if body.mesh is not None else (*_inertia_box(*body.inertia, size), None)
-            if ghost or colors is None:
+            vertices, triangles, normals, colors = body.drawn(size)
+            if ghost:
                 colors = np.tile(color("body"), (len(vertices), 1)).astype(np.uint8)
-            stream.log(f"{base}/bodies/{path_part(body.name)}", rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, vertex_colors=colors), static=True)
+            mesh = rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, vertex_normals=normals, vertex_colors=colors)
+            stream.log(f"{base}/bodies/{path_part(body.name)}", mesh, static=True)
         for path, points, kind, radius in (("masses", self.masses, "mass", 0.025), ("nodes", self.nodes, "node", 0.008)):
             if points:
                 stream.log(f"{base}/{path}", rr.Points3D.from_fields(radii=radius * size, colors=[color(kind)]), static=True)
@@ -386,8 +403,9 @@ class Scene:
             return
         if self.ground_points:
             stream.log(f"{base}/ground/nodes", rr.Points3D([p.evaluate() for p in self.ground_points], radii=0.012 * size, colors=[_COLORS["ground"]]), static=True)
-        for i, (vertices, triangles, colors) in enumerate(self.ground_meshes):
-            stream.log(f"{base}/ground/object{i}", rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, vertex_colors=colors), static=True)
+        for i, (vertices, triangles, normals, colors) in enumerate(self.ground_meshes):
+            mesh = rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, vertex_normals=normals, vertex_colors=colors)
+            stream.log(f"{base}/ground/object{i}", mesh, static=True)
         if self.up is not None:
             self._log_ground_plane(stream, f"{base}/ground/plane")
 
@@ -400,9 +418,10 @@ class Scene:
         a /= np.linalg.norm(a)
         b = np.cross(self.up, a)
         center = self.center - (self.center @ self.up - height) * self.up
-        half = 0.75 * self.size
+        half = 0.45 * self.size
         corners = [center + half * (sa * a + sb * b) for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-        stream.log(path, rr.Mesh3D(vertex_positions=corners, triangle_indices=[[0, 1, 2], [0, 2, 3]], albedo_factor=_COLORS["ground"]), static=True)
+        mesh = rr.Mesh3D(vertex_positions=corners, triangle_indices=[[0, 1, 2], [0, 2, 3]], vertex_normals=[self.up] * 4, albedo_factor=_COLORS["ground"])
+        stream.log(path, mesh, static=True)
 
 
 def _strips(points, length):

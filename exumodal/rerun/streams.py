@@ -117,7 +117,7 @@ def add_views(stream, container, timeline=None):
     root = views[0] if len(views) == 1 else rrb.Tabs(*views)
     parts = [root]
     if selected[0] is not None:
-        parts.append(rrb.TimePanel(timeline=selected[0], play_state="playing", loop_mode="all"))
+        parts.append(rrb.TimePanel(timeline=selected[0], play_state="playing", loop_mode="all", state="collapsed"))
     stream.send_blueprint(rrb.Blueprint(*parts, collapse_panels=True), make_active=False, make_default=True)
 
 
