@@ -198,16 +198,27 @@ def _modal_times(owner, modal_at, t_end):
 
 
 def _solve_block(mbs, settings, start, steps, step):
-    """Integrate ``steps`` steps from ``start`` [s] from the system's initial state, which becomes the end state; (failure, cause)."""
+    """Integrate ``steps`` steps from ``start`` [s] from the system's initial state; (failure, cause).
+
+    After a successful block the end state becomes the initial state, with
+    generalized-alpha's algorithmic accelerations as the initial
+    accelerations of the next block, which starts from them instead of
+    computing consistent ones: with spectral radius 0 or 1 this continues
+    the run exactly (for spectral radius 1 they are the true accelerations).
+    """
     integration = settings.timeIntegration
     integration.startTime, integration.endTime, integration.numberOfSteps = start, start + steps * step, steps
     try:
-        if not mbs.SolveDynamic(settings, updateInitialValues=True):
+        if not mbs.SolveDynamic(settings, storeSolver=True):
             return "Exudyn's solver did not converge", None
     except Exception as error:  # Exudyn raises its own types (SolverError, ModelError, user errors)
         # Exudyn's message starts with a paragraph on what failed, then a Python trace: keep the paragraph
         summary = " ".join(str(error).strip().split("\n\n")[0].split())
         return f"Exudyn's solver failed ({summary})", error
+    initial = exu.ConfigurationType.Initial
+    mbs.systemData.SetSystemState(systemStateList=mbs.systemData.GetSystemState(), configuration=initial)
+    mbs.systemData.SetODE2Coordinates_tt(coordinates=mbs.sys["dynamicSolver"].GetAAlgorithmic(), configuration=initial)
+    integration.generalizedAlpha.computeInitialAccelerations = False
     return None, None
 
 
@@ -230,12 +241,13 @@ def simulate(
     The solver is Exudyn's generalized-alpha method with a constant step,
     by default with spectral radius 1 (the trapezoidal rule: no numerical
     damping, period error (omega h)^2 / 12), from the system's initial state.
-    Exudyn integrates in blocks of steps (each block's end state is the next
-    one's initial state; the system's initial state is restored afterwards),
-    and each block is logged to Rerun while the next is integrated. With
-    spectral radius 1 (and 0) this is the uninterrupted run to round-off;
-    below 1, each block restarts the method's algorithmic accelerations from
-    the true ones (relative changes near 1e-8 were seen).
+    Exudyn integrates in blocks of steps (each block's end state and
+    algorithmic accelerations are the next one's initial state; the
+    system's initial state is restored afterwards), and each block is
+    logged to Rerun while the next is integrated: with spectral radius 1
+    (and 0) this is the uninterrupted run to round-off. Between 0 and 1 the
+    method keeps state a restart cannot carry, and the run is one block (no
+    progress until it ends, logged after it).
 
     Parameters
     ----------
@@ -330,7 +342,9 @@ def simulate(
     try:
         log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
         recorder = _Recorder(mbs, sensors, steps)
-        done, size = 0, min(FIRST_BLOCK, steps)
+        # between spectral radius 0 and 1, generalized-alpha has state a restart cannot carry: one block
+        restartable = spectral_radius in (0.0, 1.0)
+        done, size = 0, min(FIRST_BLOCK, steps) if restartable else steps
         while done < steps and failure is None:
             size = min(size, steps - done)
             started = clock.perf_counter()

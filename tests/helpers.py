@@ -85,3 +85,42 @@ def rrd_verifies(path):
 
     done = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
     return done.returncode == 0
+
+
+def blueprint_views(path):
+    """The views of a Rerun file's default blueprint: [(kind, title, origin)], by Rerun's reader.
+
+    exumodal sends a stream's blueprint again with each run it logs, each one holding the views of
+    all runs so far; the viewer takes the last one sent, which is the one with the most views.
+    """
+    import rerun as rr
+
+    reader = rr.chunk.RrdReader(str(path))
+    blueprints = []
+    for store in reader.blueprints():
+        views = []
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            if "ViewBlueprint:space_origin" in batch.schema.names:
+                kind, title, origin = (batch.column(f"ViewBlueprint:{name}").to_pylist()[-1][0] for name in ("class_identifier", "display_name", "space_origin"))
+                views.append((kind, title, origin))
+        blueprints.append(views)
+    return max(blueprints, key=len)
+
+
+def rrd_components(path, entity, component):
+    """{time or sequence value: the rows' values} of one component of one entity, e.g. ("/run/scene/masses", "Points3D:positions")."""
+    import rerun as rr
+
+    rows = {}
+    for chunk in rr.chunk.RrdReader(str(path)).stream():
+        if chunk.entity_path != entity:
+            continue
+        batch = chunk.to_record_batch()
+        if component not in batch.schema.names:
+            continue
+        index = next((name for name in ("time", "mode_phase") if name in batch.schema.names), None)
+        keys = [None] * batch.num_rows if index is None else batch.column(index).cast("int64").to_pylist()
+        for key, value in zip(keys, batch.column(component).to_pylist()):
+            rows[key if key is None or index == "mode_phase" else key / 1e9] = value
+    return rows

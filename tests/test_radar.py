@@ -397,12 +397,14 @@ def test_tracking_a_pass_logged_to_rerun(mbs, tmp_path):
     # the Rerun file
     assert rrd_verifies(path)
     series = read_rrd(path)
-    logged_times, logged = series[f"/radar/coordinates/{handles.label('azimuth')}"]
+    logged_times, logged = series["/radar/coordinates/azimuth"]  # named after the radar's coordinate markers
     assert_allclose(logged_times, t, rtol=0, atol=5e-10)  # Rerun stores whole nanoseconds
     assert_allclose(logged, azimuth, rtol=0, atol=0)
-    assert_allclose(series["/radar/controller_references/azimuth"][1], FAST_PASS.azimuth(t)[0], rtol=0, atol=1e-15)
-    assert_allclose(series["/radar/modes/mode1"][0], times, rtol=0, atol=5e-10)
-    assert_allclose(series["/radar/modes/mode1"][1], [modes.damped_frequencies_hz[0] for _, modes in history.modes], rtol=1e-15)
+    assert_allclose(series["/radar/controllers/azimuth: reference"][1], FAST_PASS.azimuth(t)[0], rtol=0, atol=1e-15)
+    assert_allclose(series["/radar/controllers/azimuth: sensed azimuth"][1], azimuth, rtol=0, atol=0)
+    assert_allclose(series["/radar/modes/frequencies/mode1 f_d [Hz]"][0], times, rtol=0, atol=5e-10)
+    assert_allclose(series["/radar/modes/frequencies/mode1 f_d [Hz]"][1], [modes.damped_frequencies_hz[0] for _, modes in history.modes], rtol=1e-15)
+    assert_allclose(series["/radar/modes/frequencies/mode1 f_n [Hz]"][1], [modes.natural_frequencies_hz[0] for _, modes in history.modes], rtol=1e-15)
 
     # tracking errors against the rigid-mast equations and their bound
     error_az, error_el = FAST_PASS.azimuth(t)[0] - azimuth, FAST_PASS.elevation(t)[0] - elevation

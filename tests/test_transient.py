@@ -13,10 +13,12 @@ import exudyn as exu
 import numpy as np
 import pytest
 from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
-from helpers import read_rrd, rrd_verifies
+from helpers import blueprint_views, read_rrd, rrd_verifies
 from numpy.testing import assert_allclose
 
 import exumodal
+import exumodal.rerun
+from exumodal import transient
 from exumodal.models import one_dof
 from exumodal.transient import simulate
 
@@ -55,12 +57,14 @@ def test_rrd_round_trip(mbs, tmp_path):
     history = simulate(mbs, 2.0, rrd=path, entity="one_dof/V")
     assert rrd_verifies(path)
     series = read_rrd(path)
-    label = str(history.labels[0])
+    name = history.names[0]
+    assert name == "node0/x"  # the Node1D's Exudyn name and what its coordinate is
     expected = {
-        f"/one_dof/V/coordinates/{label}": history.coordinates[:, 0],
-        f"/one_dof/V/velocities/{label}": history.velocities[:, 0],
+        f"/one_dof/V/coordinates/{name}": history.coordinates[:, 0],
+        f"/one_dof/V/velocities/{name}": history.velocities[:, 0],
+        f"/one_dof/V/controllers/pd0: sensed {name}": history.coordinates[:, 0],
+        "/one_dof/V/controllers/pd0: reference": history.controller_references[:, 0],
         "/one_dof/V/controller_forces/pd0": history.controller_forces[:, 0],
-        "/one_dof/V/controller_references/pd0": history.controller_references[:, 0],
     }
     assert set(series) == set(expected)
     for path_, values in expected.items():
@@ -71,10 +75,9 @@ def test_rrd_round_trip(mbs, tmp_path):
 
 
 def test_several_runs_into_one_recording(tmp_path):
-    from exumodal import rerun_logging
-
+    """Each run logged into one stream adds its tab to the file's default blueprint; a run without controllers has no controller views."""
     path = tmp_path / "two.rrd"
-    stream = rerun_logging.open_file(path, rerun_logging.history_blueprint(["a", "b"]))
+    stream = exumodal.rerun.open_file(path)
     systems = []
     for entity, name in (("a", "I"), ("b", "II")):
         container = exu.SystemContainer()
@@ -85,6 +88,8 @@ def test_several_runs_into_one_recording(tmp_path):
     stream.disconnect()
     assert rrd_verifies(path)
     assert {entity.split("/")[1] for entity in read_rrd(path)} == {"a", "b"}
+    titles = {title for _, title, _ in blueprint_views(path)}
+    assert titles == {"a: 3-D", "a: coordinates", "a: velocities", "b: 3-D", "b: coordinates", "b: velocities", "b: controllers: sensed and reference", "b: controller forces"}
 
 
 def failing_system(mbs, fail_after):
@@ -113,7 +118,7 @@ def test_failure_part_way_leaves_a_complete_file(mbs, tmp_path):
     assert caught.value.time == pytest.approx(0.3005)
     assert isinstance(caught.value.__cause__, Exception)
     assert rrd_verifies(path)
-    times, values = read_rrd(path)["/broken/coordinates/node1/q0"]
+    times, values = read_rrd(path)["/broken/coordinates/node1/x"]
     assert len(times) == 601 and times[-1] == pytest.approx(0.3)
     assert_allclose(values[:50], np.sin(10.0 * times[:50]) / 10.0, atol=1e-5)  # x = v0 sin(w t) / w before the failure
 
@@ -130,7 +135,7 @@ def test_diverging_run_reports_when(mbs, tmp_path):
         simulate(mbs, 2.0, rrd=path)
     assert 0.1 < caught.value.time < 0.5  # e^{2000 t} passes 1e300 at t ~ 0.35 s
     assert rrd_verifies(path)
-    times, values = read_rrd(path)["/model/coordinates/node1/q0"]
+    times, values = read_rrd(path)["/model/coordinates/node1/x"]
     assert np.all(np.isfinite(values)) and times[-1] < caught.value.time
 
 
@@ -169,8 +174,23 @@ def test_rerun_off_is_reported(mbs, tmp_path, monkeypatch):
         (dict(t_end="1"), exumodal.InputTypeError, "simulate: t_end must be a real number"),
         (dict(t_end=1.0, spectral_radius=1.5), exumodal.ParameterError, r"spectral_radius must be in \[0, 1\]"),
         (dict(t_end=1.0, rrd="a.rrd", recording=object()), exumodal.InputTypeError, "give rrd or recording, not both"),
+        (dict(t_end=1.0, recording=object()), exumodal.InputTypeError, "simulate: recording must be a rerun.RecordingStream, got object"),
+        (dict(t_end=1.0, modal_at=0.5), exumodal.InputTypeError, r"simulate: modal_at must be a sequence of times \[s\], e.g. \[0.5\], got 0.5 \(float\)"),
+        (dict(t_end=1.0, modal_at="0.5"), exumodal.InputTypeError, "simulate: modal_at must be a sequence of times"),
+        (dict(t_end=1.0, modal_at=[None]), exumodal.InputTypeError, r"simulate: modal_at\[0\] must be a real number, got None"),
+        (dict(t_end=1.0, scene_rate=0.0), exumodal.ParameterError, "simulate: scene_rate must be > 0, got 0.0"),
+        (dict(t_end=1.0, progress="yes"), exumodal.InputTypeError, r"simulate: progress must be True, False or None"),
+        (dict(t_end=1.0, entity=""), exumodal.ParameterError, "simulate: entity must be a Rerun entity path such as 'one_dof/VI'.*got ''"),
+        (dict(t_end=1.0, entity="/lead/"), exumodal.ParameterError, "without a leading or trailing '/', got '/lead/'"),
+        (dict(t_end=1.0, entity="a b"), exumodal.ParameterError, "got 'a b'"),
+        (dict(t_end=1.0, entity="a//b"), exumodal.ParameterError, "separated by single '/'.*got 'a//b'"),
+        (dict(t_end=1.0, entity=3), exumodal.InputTypeError, r"simulate: entity must be a Rerun entity path \(a str such as 'one_dof/VI'\), got 3 \(int\)"),
     ],
-    ids=["not-multiple", "negative-time", "zero-step", "string-time", "spectral-radius", "rrd-and-recording"],
+    ids=[
+        "not-multiple", "negative-time", "zero-step", "string-time", "spectral-radius", "rrd-and-recording", "recording-not-a-stream",
+        "modal-at-scalar", "modal-at-string", "modal-at-none", "scene-rate-zero", "progress-string", "entity-empty", "entity-slashes",
+        "entity-space", "entity-double-slash", "entity-int",
+    ],
 )
 def test_bad_arguments(mbs, kwargs, error, message):
     scenario(mbs, "I")
@@ -186,9 +206,11 @@ def test_modal_at_is_logged(mbs, tmp_path):
     assert [time for time, _ in history.modes] == [0.0, 0.5, 1.0]
     for _, result in history.modes:
         assert_allclose(result.damping_ratios, [0.5], atol=1e-12)
-    times, values = read_rrd(path)["/model/modes/mode1"]
+    series = read_rrd(path)
+    times, values = series["/model/modes/frequencies/mode1 f_d [Hz]"]
     assert_allclose(times, [0.0, 0.5, 1.0])
-    assert_allclose(values, 12.0 * np.sqrt(0.75) / (2 * np.pi), rtol=1e-12)  # Table 1, VI: 1.654 Hz
+    assert_allclose(values, 12.0 * np.sqrt(0.75) / (2 * np.pi), rtol=1e-12)  # Table 1, VI: f_d = 1.654 Hz
+    assert_allclose(series["/model/modes/frequencies/mode1 f_n [Hz]"][1], 12.0 / (2 * np.pi), rtol=1e-12)  # f_n = sqrt(144) / 2 pi
     with pytest.raises(exumodal.ParameterError, match=r"modal_at times must be within 0 ... t_end=1.0 s, got \[2.0\]"):
         simulate(mbs, 1.0, modal_at=[2.0])
 
@@ -205,3 +227,38 @@ def test_settings_are_copied_and_used(mbs):
     assert_allclose(history.coordinates, simulate(mbs, 1.0).coordinates, rtol=1e-9, atol=1e-12)
     with pytest.raises(exumodal.InputTypeError, match="settings must be an exudyn.SimulationSettings, got dict"):
         simulate(mbs, 1.0, settings={})
+
+
+@pytest.mark.parametrize("spectral_radius", [1.0, 0.0, 0.5], ids=["trapezoidal", "rho-0", "rho-0.5"])
+def test_blocks_continue_the_run(monkeypatch, spectral_radius):
+    """A run integrated in blocks (each from the previous one's end state and algorithmic accelerations) equals the run in one block.
+
+    Spectral radius 0 and 1 to round-off; in between, generalized-alpha keeps state a restart
+    cannot carry (restarts changed the chain's run by 4e-6 relative): such runs are one block."""
+    from exumodal.models import chain
+
+    def run(first, least, seconds):
+        monkeypatch.setattr(transient, "FIRST_BLOCK", first)
+        monkeypatch.setattr(transient, "LEAST_BLOCK", least)
+        monkeypatch.setattr(transient, "BLOCK_SECONDS", seconds)
+        container = exu.SystemContainer()
+        mbs = container.AddSystem()
+        chain.build(mbs, n=5, damping=0.5, controllers=[dict(sensor=1, actuator=4, kp=30.0, kd=1.0)])
+        return simulate(mbs, 2.0, spectral_radius=spectral_radius)
+
+    whole, blocks = run(10**9, 10**9, 1e9), run(137, 137, 0.0)  # one block; blocks of 137 steps (30 of them)
+    assert len(whole) == len(blocks) == 4001
+    assert_allclose(blocks.time, whole.time, rtol=0, atol=1e-12)
+    scale = np.abs(whole.coordinates).max()
+    assert_allclose(blocks.coordinates, whole.coordinates, rtol=0, atol=1e-12 * scale)
+
+
+def test_progress_bar(mbs, capsys):
+    """progress=True shows tqdm's bar on stderr (steps and simulated time); None shows none when stderr is not a terminal."""
+    scenario(mbs, "I")
+    simulate(mbs, 1.0, progress=True)
+    err = capsys.readouterr().err
+    assert "simulate: 100%" in err and "2000/2000" in err and "t = 1 of 1 s" in err
+    simulate(mbs, 1.0)
+    simulate(mbs, 1.0, progress=False)
+    assert capsys.readouterr().err == ""
