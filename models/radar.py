@@ -372,7 +372,8 @@ def build(
         )
     )
     # Exudyn does not give a kinematic tree's graphics back (GetObject): exumodal's 3-D scene finds them here
-    mbs.variables.setdefault(LINK_GRAPHICS_KEY, {})[int(tree)] = link_graphics
+    link_names = {"torsion": "torsion_frame", "bend_x": "bend_frame", "bend_y": "mast", "azimuth": "turntable", "elevation": "dish"}
+    mbs.variables.setdefault(LINK_GRAPHICS_KEY, {})[int(tree)] = dict(graphics=link_graphics, names=[link_names[name] for name in names])
     # each coordinate's marker carries the coordinate's name: plots and tables name it so (exumodal.rerun.names)
     markers = tuple(int(mbs.AddMarker(MarkerNodeCoordinate(name=name, nodeNumber=node, coordinate=i))) for i, name in enumerate(names))
     dish = mbs.AddMarker(MarkerKinematicTreeRigid(name="dish", objectNumber=tree, linkNumber=n - 1, localPosition=[0.0, 0.0, 0.0]))

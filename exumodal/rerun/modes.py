@@ -40,12 +40,18 @@ def _world_points(frames):
 
 
 def _displacement_per_amplitude(scene, q0, shape):
-    """The largest displacement of the scene per unit amplitude of ``shape`` (from a small amplitude, where it is linear)."""
+    """The largest displacement of any point over a cycle per unit amplitude of ``shape`` (linearized: evaluated at a small amplitude).
+
+    A point moves on the ellipse Re(D e^{i theta}) = a cos theta - b sin theta (a = Re D, b = Im D,
+    from theta = 0 and 90 degrees); its largest distance from the centre is the ellipse's semi-major axis.
+    """
     small = 1e-6 * scene.size
-    phases = np.radians([0.0, 90.0])
-    frames = scene.evaluate(np.vstack([q0, q0 + small * np.real(np.outer(np.exp(1j * phases), shape))]))
+    frames = scene.evaluate(np.vstack([q0, q0 + small * np.real(shape), q0 - small * np.imag(shape)]))
     points = _world_points(frames)
-    return float(np.max(np.linalg.norm(points[1:] - points[0], axis=-1))) / small
+    a, b = (points[1] - points[0]) / small, (points[2] - points[0]) / small
+    aa, bb, ab = np.sum(a * a, axis=1), np.sum(b * b, axis=1), np.sum(a * b, axis=1)
+    semi_major = np.sqrt((aa + bb) / 2 + np.sqrt(((aa - bb) / 2) ** 2 + ab**2))
+    return float(semi_major.max(initial=0.0))
 
 
 def _modes(owner, modes, count):

@@ -45,8 +45,9 @@ _V = exu.ConfigurationType.Visualization
 _POSITION, _ROTATION = exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix
 #: the key under which the scene keeps its kinematic-tree link markers in ``mbs.variables`` (reused)
 MARKERS_KEY = "exumodal.scene_markers"
-#: where a model puts the graphics of its kinematic trees' links, {tree object number: [graphics data list per link]}
-#: in ``mbs.variables``: Exudyn's ``GetObject`` does not give a kinematic tree's ``graphicsDataList`` back
+#: where a model puts the graphics and names of its kinematic trees' links in ``mbs.variables``:
+#: {tree object number: {"graphics": [graphics data list per link], "names": [name per link]}};
+#: Exudyn's ``GetObject`` does not give a kinematic tree's ``graphicsDataList`` back
 LINK_GRAPHICS_KEY = "exumodal.link_graphics"
 #: centre-line samples per beam element
 BEAM_SAMPLES = 9
@@ -240,7 +241,9 @@ class Scene:
                     )
                 )
             elif kind == "KinematicTree":
-                graphics = item.get("VgraphicsDataList") or mbs.variables.get(LINK_GRAPHICS_KEY, {}).get(number, [])
+                registered = mbs.variables.get(LINK_GRAPHICS_KEY, {}).get(number, {})
+                graphics = item.get("VgraphicsDataList") or registered.get("graphics", [])
+                link_names = registered.get("names") or [f"{name}.link{link}" for link in range(len(item["linkMasses"]))]
                 for link, mass in enumerate(item["linkMasses"]):
                     mesh = _graphics_mesh(graphics[link]) if link < len(graphics) else None
                     if mesh is None and not mass:
@@ -248,7 +251,7 @@ class Scene:
                     marker = mbs.variables[MARKERS_KEY][(number, link)]
                     self.bodies.append(
                         _Body(
-                            f"{name}/link{link}",
+                            link_names[link],
                             lambda m=marker: np.asarray(mbs.GetMarkerOutput(m, _POSITION, configuration=_V)),
                             lambda m=marker: np.asarray(mbs.GetMarkerOutput(m, _ROTATION, configuration=_V)).reshape(3, 3),
                             mesh,
