@@ -12,10 +12,10 @@ def camera(scene):
         side = np.cross(up, [0.0, 0.0, 1.0] if abs(up[2]) < 0.9 else [1.0, 0.0, 0.0])
         side /= np.linalg.norm(side)
         front = np.cross(side, up)
-        direction = 1.0 * side - 1.6 * front + 0.7 * up
+        direction, distance = 1.0 * side - 1.6 * front + 0.7 * up, 1.7
     else:
-        up, direction = np.array([0.0, 1.0, 0.0]), np.array([0.25, 0.35, 1.6])
-    position = scene.center + 1.2 * scene.size * direction / np.linalg.norm(direction)
+        up, direction, distance = np.array([0.0, 1.0, 0.0]), np.array([0.25, 0.35, 1.6]), 1.2
+    position = scene.center + distance * scene.size * direction / np.linalg.norm(direction)
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=scene.center, eye_up=up)
 
 

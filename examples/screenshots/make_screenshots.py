@@ -1,0 +1,64 @@
+"""The README's screenshots: the radar's satellite pass and a mode shape of the flexible arm, as the Rerun viewer shows them.
+
+Run from the clone: ``python examples/screenshots/make_screenshots.py`` writes ``radar_pass.rrd``,
+``flexible_arm_modes.rrd`` and their PNGs beside this script. The viewer renders on a virtual
+display with Mesa's software Vulkan driver: it needs ``xvfb-run`` (Debian packages xvfb, xauth,
+mesa-vulkan-drivers; ``.ci/run`` installs them).
+"""
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import exudyn as exu
+
+import exumodal
+from exumodal.models import flexible_arm
+
+HERE = Path(__file__).resolve().parent
+EXAMPLES = HERE.parent
+#: the viewer's window [pixels]
+WINDOW = (1600, 1000)
+
+
+def screenshot(rrd, png, window=WINDOW):
+    """Open ``rrd`` in the Rerun viewer (its default blueprint) on a virtual display and save what it shows to ``png``."""
+    size = f"{window[0]}x{window[1]}"
+    command = ["xvfb-run", "-a", "-s", f"-screen 0 {size}x24", sys.executable, "-m", "rerun", str(rrd), "--screenshot-to", str(png), "--window-size", size]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    if done.returncode != 0 or not Path(png).is_file():
+        raise RuntimeError(f"the Rerun viewer did not write {png} (exit code {done.returncode}): {done.stderr.strip()[-2000:]}")
+    return Path(png)
+
+
+def radar_pass(rrd):
+    """examples/radar.py's tracked satellite pass, with the satellite and the dish's line of sight."""
+    spec = importlib.util.spec_from_file_location("example_radar", EXAMPLES / "radar.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    example.main(rrd=rrd)
+    return Path(rrd)
+
+
+def arm_modes(rrd, modes=(2,)):
+    """The first bending mode (mode 2) of examples/flexible_arm.py's arm, animated."""
+    spec = importlib.util.spec_from_file_location("example_flexible_arm", EXAMPLES / "flexible_arm.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    container = exu.SystemContainer()
+    mbs = container.AddSystem()
+    flexible_arm.build(mbs, **example.PARAMETERS)
+    result = exumodal.modal_analysis(mbs, n_modes=4)
+    exumodal.log_modes(result, mbs, rrd, modes=list(modes), entity="flexible_arm")
+    return Path(rrd)
+
+
+def main(folder=HERE):
+    folder = Path(folder)
+    for name, make in (("radar_pass", radar_pass), ("flexible_arm_modes", arm_modes)):
+        print(screenshot(make(folder / f"{name}.rrd"), folder / f"{name}.png"))
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:2])
