@@ -8,10 +8,15 @@
    100 masses with 10 controllers; 20k steps of 5e-4 s each, through
    exumodal.simulate. Target: ratio <= 1.5.
 2. Rerun logging overhead: simulate(..., rrd=...) / simulate(...) - 1 for
-   100k steps. Target: <= 10 %.
+   100k steps, with the 3-D scene (60 frames per simulated second) and
+   without it (scene_rate=None). Target: <= 10 % with the scene.
 
-Each time is the best of a few repetitions. Run: python benchmarks/transient_pd_load.py
+Each time is the best of a few repetitions; for the logging overhead, runs with
+and without the file alternate, so that a change of the machine's load hits both.
+Run: python benchmarks/transient_pd_load.py (OPENBLAS_NUM_THREADS=1 for one BLAS thread).
 """
+
+import os
 
 import sys
 import tempfile
@@ -51,22 +56,28 @@ def chain(mbs, n_masses, controlled, mode):
         mbs.systemData.AddODE2LoadDependencies(load, mbs.systemData.GetNodeLTGODE2(node))
 
 
-def best_time(n_masses, controlled, mode, steps, repeat=3, rrd=None):
-    best = float("inf")
+def best_time(n_masses, controlled, mode, steps, repeat=3, **simulate_kwargs):
+    return best_times(n_masses, controlled, mode, steps, repeat, [simulate_kwargs])[0]
+
+
+def best_times(n_masses, controlled, mode, steps, repeat, variants):
+    """The best wall time of simulate with each keyword set of ``variants``, the variants alternating."""
+    best = [float("inf")] * len(variants)
     for _ in range(repeat):
-        container = exu.SystemContainer()
-        mbs = container.AddSystem()
-        chain(mbs, n_masses, controlled, mode)
-        exumodal.simulate(mbs, STEP, step=STEP)  # adds the recording sensors before timing
-        start = time.perf_counter()
-        exumodal.simulate(mbs, steps * STEP, step=STEP, rrd=rrd)
-        best = min(best, time.perf_counter() - start)
+        for i, kwargs in enumerate(variants):
+            container = exu.SystemContainer()
+            mbs = container.AddSystem()
+            chain(mbs, n_masses, controlled, mode)
+            exumodal.simulate(mbs, STEP, step=STEP, **kwargs)  # adds the recording sensors and scene markers before timing
+            start = time.perf_counter()
+            exumodal.simulate(mbs, steps * STEP, step=STEP, **kwargs)
+            best[i] = min(best[i], time.perf_counter() - start)
     return best
 
 
 def main():
     exu.config.printToConsole = False
-    print(f"exudyn {exu.config.Version()}, python {sys.version.split()[0]}")
+    print(f"exudyn {exu.config.Version()}, python {sys.version.split()[0]}, OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}")
     print("\n1. PD controller cost in a transient (20k steps), wall time ratio to native spring-dampers (target <= 1.5)")
     for title, n_masses, controlled in (("1-DOF (scenario VI)", 1, [0]), ("100-mass chain, 10 controllers", 100, range(0, 100, 10))):
         native = best_time(n_masses, controlled, "native", 20000)
@@ -74,12 +85,16 @@ def main():
         python = best_time(n_masses, controlled, "python", 20000, repeat=1)
         print(f"  {title:32s} native {native:7.3f} s  exumodal-PD {pd:7.3f} s  ratio {pd / native:5.2f}"
               f"   (Python load user function: {python:7.3f} s, ratio {python / native:5.1f})")
-    print("\n2. Rerun logging overhead, 100k steps (target <= 10 %)")
+    print("\n2. Rerun logging overhead, 100k steps: plots of every step, and the 3-D scene at 60 frames/s (target <= 10 % with the scene)")
     with tempfile.TemporaryDirectory() as folder:
-        for title, n_masses, controlled in (("1-DOF (scenario VI)", 1, [0]), ("100-mass chain, 10 controllers", 100, range(0, 100, 10))):
-            plain = best_time(n_masses, controlled, "exumodal", 100000, repeat=2)
-            logged = best_time(n_masses, controlled, "exumodal", 100000, repeat=2, rrd=Path(folder) / "bench.rrd")
-            print(f"  {title:32s} simulate {plain:7.3f} s  with .rrd {logged:7.3f} s  overhead {100 * (logged / plain - 1):5.1f} %")
+        rrd = Path(folder) / "bench.rrd"
+        for title, n_masses, controlled, repeat in (("1-DOF (scenario VI)", 1, [0], 7), ("100-mass chain, 10 controllers", 100, range(0, 100, 10), 3)):
+            plain, plots, scene = best_times(n_masses, controlled, "exumodal", 100000, repeat, [{}, dict(rrd=rrd, scene_rate=None), dict(rrd=rrd)])
+            size = rrd.stat().st_size / 1e6
+            print(
+                f"  {title:32s} simulate {plain:7.3f} s  with .rrd: plots {plots:7.3f} s ({100 * (plots / plain - 1):5.1f} %), "
+                f"plots and 3-D scene {scene:7.3f} s ({100 * (scene / plain - 1):5.1f} %, target 10 %), {size:.0f} MB"
+            )
 
 
 if __name__ == "__main__":

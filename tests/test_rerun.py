@@ -207,8 +207,8 @@ def test_mode_shapes_of_a_chain(mbs, tmp_path):
         largest = max(np.abs(positions[:, 0]).max() for positions in logged.values())
         assert largest == pytest.approx(FRACTION * 1.0, rel=1e-3)  # sampled every 5 degrees: cos(2.5 deg) = 0.999
     ghost = frames(path, "/modes/undeformed/masses", "Points3D:positions")
-    assert list(ghost) == [0]
-    assert_allclose(ghost[0], 0.0, atol=1e-12)
+    assert list(ghost) == [None]  # static
+    assert_allclose(ghost[None], 0.0, atol=1e-12)
     text = rrd_components(path, "/modes/table", "TextDocument:text")
     assert "| 3 | oscillatory |" in next(iter(text.values()))[0]
     titles = {title for kind, title, _ in blueprint_views(path) if kind == "3D"}
@@ -242,7 +242,7 @@ def test_modal_at_animates_the_modes_about_the_runs_state(mbs, tmp_path):
     q0 = history.coordinates[500]
     (time, result), = history.modes
     logged = frames(path, "/run/mode_shapes/t0.5s/undeformed/masses", "Points3D:positions")
-    assert_allclose(logged[0][:, 0], q0, rtol=0, atol=FLOAT32)
+    assert_allclose(logged[None][:, 0], q0, rtol=0, atol=FLOAT32)
     assert {title for _, title, _ in blueprint_views(path)} >= {"run: 3-D", "run/mode_shapes/t0.5s: modes"}
 
 

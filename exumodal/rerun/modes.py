@@ -4,7 +4,7 @@ Each mode is a loop over theta = 0 ... 355 degrees of the scene at the
 coordinates q0 + a Re(phi e^{i theta}), evaluated by Exudyn (so rotation
 coordinates turn the bodies by small rotations, and a complex shape, a
 damped or non-collocated mode, shows each coordinate's phase lag), over the
-undeformed scene as a grey ghost. The amplitude a makes the largest
+undeformed scene as a grey ghost (static: shown on every timeline). The amplitude a makes the largest
 displacement of any point or body vertex :data:`FRACTION` of the scene's
 size.
 """
@@ -84,7 +84,7 @@ def log_mode_shapes(stream, scene, result, entity, q0, modes=None, amplitude=Non
     numbers_ = _modes(owner, modes, len(result))
     log_view_coordinates(stream, entity, scene)
     scene.log_static(stream, f"{entity}/undeformed", ghost=True)
-    scene.evaluate(q0[None, :]).send(stream, f"{entity}/undeformed", rr.TimeColumn(TIMELINE, sequence=[0]))
+    scene.evaluate(q0[None, :]).send(stream, f"{entity}/undeformed", None)  # static: shown on every timeline
     theta = np.radians(PHASES)
     amplitudes, titles = [], []
     for number in numbers_:

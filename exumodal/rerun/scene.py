@@ -447,25 +447,26 @@ class _Frames:
         return len(self.coordinates)
 
     def send(self, stream, base, index, references=None):
-        """Log the frames at the rows of ``index`` (a ``rr.TimeColumn``); ``references``: x_ref per frame and controller."""
+        """Log the frames at the rows of ``index`` (a ``rr.TimeColumn``; None: one frame, static); ``references``: x_ref per frame and controller."""
         scene, frames = self.scene, len(self)
+        indexes = [] if index is None else [index]
         limit = np.finfo(np.float32).max  # Rerun stores 32-bit positions: clip what a diverged run leaves beyond
         positions = np.clip(self.positions, -limit, limit)
         for j, body in enumerate(scene.bodies):
             stream.send_columns(
                 f"{base}/bodies/{path_part(body.name)}",
-                indexes=[index],
+                indexes=indexes,
                 columns=rr.Transform3D.columns(translation=self.translations[:, j], mat3x3=self.rotations[:, j]),
             )
         start = 0
         for path, count in (("masses", len(scene.masses)), ("nodes", len(scene.nodes))):
             if count:
-                stream.send_columns(f"{base}/{path}", indexes=[index], columns=rr.Points3D.columns(positions=positions[:, start : start + count].reshape(-1, 3)).partition([count] * frames))
+                stream.send_columns(f"{base}/{path}", indexes=indexes, columns=rr.Points3D.columns(positions=positions[:, start : start + count].reshape(-1, 3)).partition([count] * frames))
             start += count
         for path, strips, length in (("beams", len(scene.beams), BEAM_SAMPLES), ("connectors", len(scene.connectors), 2)):
             if strips:
                 lines = _strips(positions[:, start : start + strips * length].reshape(frames * strips * length, 3), length)
-                stream.send_columns(f"{base}/{path}", indexes=[index], columns=rr.LineStrips3D.columns(strips=lines).partition([strips] * frames))
+                stream.send_columns(f"{base}/{path}", indexes=indexes, columns=rr.LineStrips3D.columns(strips=lines).partition([strips] * frames))
             start += strips * length
         if scene.controllers:
             columns = [column for _, _, _, column in scene.controllers]
@@ -474,4 +475,4 @@ class _Frames:
             x_ref = references if references is not None else self.coordinates[:, columns]
             reference = sensed + (x_ref - self.coordinates[:, columns])[:, :, None] * directions[None, :, :]
             points = np.stack([sensed, reference], axis=2).reshape(-1, 3)  # per frame: sensed, reference of each controller
-            stream.send_columns(f"{base}/controllers", indexes=[index], columns=rr.Points3D.columns(positions=points).partition([2 * len(columns)] * frames))
+            stream.send_columns(f"{base}/controllers", indexes=indexes, columns=rr.Points3D.columns(positions=points).partition([2 * len(columns)] * frames))
