@@ -288,7 +288,8 @@ def simulate(
     scene_rate : float or None, optional
         Frames per second of simulated time of the 3-D scene in the Rerun
         output (default 60, what a viewer shows; the final state is always
-        a frame); None: no 3-D scene. The plots keep every step.
+        a frame); None: no 3-D scene of the run (the modes of ``modal_at``
+        are still animated). The plots keep every step.
     progress : bool or None, optional
         A progress bar on stderr (steps, simulated time, rate, time left):
         None (default) on a terminal for runs of more than 2 s, True

@@ -141,6 +141,43 @@ def test_radar_links_follow_the_joint_angles(mbs, tmp_path):
     assert handles.boresight(mbs) @ handles.boresight(mbs) == pytest.approx(1.0)
 
 
+def test_rigid_body_pose_and_mesh(mbs, tmp_path):
+    """A 3-D pendulum on Euler parameters with Exudyn graphics: its pose is (its node's position, the rotation of its
+    Euler parameters), and a vertex of its mesh, moved by that pose, is where Exudyn puts that body point."""
+    import exudyn.graphics as graphics
+    from exudyn.utilities import InertiaCuboid
+    from scipy.spatial.transform import Rotation
+
+    ground = mbs.CreateGround()
+    body = mbs.CreateRigidBody(
+        inertia=InertiaCuboid(1000.0, [0.1, 0.6, 0.1]).Translated([0.0, -0.3, 0.0]),
+        initialAngularVelocity=[0.5, 0.0, 2.0],
+        gravity=[0.0, -9.81, 0.0],
+        graphicsDataList=[graphics.Brick([0.0, -0.3, 0.0], [0.1, 0.6, 0.1], color=graphics.color.red)],
+    )
+    mbs.CreateSphericalJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0])
+    path = tmp_path / "pendulum.rrd"
+    history = exumodal.simulate(mbs, 1.0, 1e-3, rrd=path, entity="pendulum", scene_rate=10.0)
+    assert rrd_verifies(path)
+    name = mbs.GetObject(body)["name"]
+    translations = frames(path, f"/pendulum/scene/bodies/{name}", "Transform3D:translation")
+    rotations = frames(path, f"/pendulum/scene/bodies/{name}", "Transform3D:mat3x3")
+    vertices = np.array(rrd_components(path, f"/pendulum/scene/bodies/{name}", "Mesh3D:vertex_positions")[None])
+    node = mbs.GetObject(body)["nodeNumber"]
+    columns = list(mbs.systemData.GetNodeLTGODE2(node))
+    for time, row in zip(rotations, rows_at(history, rotations)):
+        q = history.coordinates[row, columns] + mbs.GetNode(node)["referenceCoordinates"]
+        e0, e1, e2, e3 = q[3:]
+        assert_allclose(translations[time], q[:3], rtol=0, atol=FLOAT32)
+        rotation = np.reshape(rotations[time], (3, 3)).T
+        assert_allclose(rotation, Rotation.from_quat([e1, e2, e3, e0]).as_matrix(), rtol=0, atol=2 * FLOAT32)
+        mbs.systemData.SetODE2Coordinates(history.coordinates[row], configuration=V)
+        corner = vertices[0]
+        exudyn_corner = mbs.GetObjectOutputBody(body, exu.OutputVariableType.Position, list(corner), configuration=V)
+        assert_allclose(translations[time] + rotation @ corner, exudyn_corner, rtol=0, atol=2 * FLOAT32)
+    assert np.ptp([r[0] for r in rotations.values()]) > 0.05  # it swings (R_xx from 1 to 0.92)
+
+
 def test_no_scene_and_no_empty_views(tmp_path):
     """scene_rate=None leaves the 3-D scene out; Table 1's file has a view per run and group that has data, none for
     scenario I's absent controller, and the modes panel of modal_at names f_n and f_d."""

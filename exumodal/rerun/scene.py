@@ -33,6 +33,7 @@ import exudyn.graphics
 import numpy as np
 import pyarrow as pa
 import rerun as rr
+import scipy.sparse
 from exudyn.itemInterface import MarkerKinematicTreeRigid
 from rerun.components import LineStrip3DBatch
 from rerun.encodings import Vec3DBatch
@@ -211,6 +212,7 @@ class Scene:
         low, high = extent.min(axis=0), extent.max(axis=0)
         self.size = float(np.linalg.norm(high - low)) or 1.0
         self.center = (low + high) / 2
+        self.bottom = None if self.up is None else float(np.min(extent @ self.up))  # the lowest point, meshes included
 
     # ---- what the system holds -------------------------------------------------------------
     def _add_objects(self, objects):
@@ -347,17 +349,21 @@ class Scene:
 
     # ---- evaluation ------------------------------------------------------------------------
     def _affine_map(self):
-        """positions = offset + q @ matrix for all affine points at once (zeros elsewhere), and the other points' indices."""
+        """positions = offset + q @ matrix for all affine points at once (zeros elsewhere; sparse: a point
+        depends on a few coordinates), and the indices of the points Exudyn is asked for frame by frame."""
         if getattr(self, "_map", None) is None:
-            offset, matrix = np.zeros(3 * len(self.points)), np.zeros((len(self.base), 3 * len(self.points)))
-            asked = []
+            offset, rows, columns, values, asked = np.zeros(3 * len(self.points)), [], [], [], []
             for i, point in enumerate(self.points):
                 if point.affine is None:
                     asked.append(i)
                     continue
                 p0, J, q0 = point.affine
                 offset[3 * i : 3 * i + 3] = p0 - J @ q0
-                matrix[point.columns, 3 * i : 3 * i + 3] = J.T
+                for k, column in enumerate(point.columns):
+                    rows += [column] * 3
+                    columns += [3 * i, 3 * i + 1, 3 * i + 2]
+                    values += list(J[:, k])
+            matrix = scipy.sparse.csc_matrix((values, (rows, columns)), shape=(len(self.base), 3 * len(self.points)))
             self._map = (offset, matrix, asked)
         return self._map
 
@@ -366,7 +372,7 @@ class Scene:
         coordinates = np.atleast_2d(np.asarray(coordinates, dtype=float))
         frames = len(coordinates)
         offset, matrix, asked = self._affine_map()
-        positions = (offset + coordinates @ matrix).reshape(frames, len(self.points), 3)
+        positions = (offset + (matrix.T @ coordinates.T).T).reshape(frames, len(self.points), 3)
         translations, rotations = np.zeros((frames, len(self.bodies), 3)), np.zeros((frames, len(self.bodies), 3, 3))
         if asked or self.bodies:
             set_state = self.mbs.systemData.SetODE2Coordinates
@@ -413,14 +419,11 @@ class Scene:
             self._log_ground_plane(stream, f"{base}/ground/plane")
 
     def _log_ground_plane(self, stream, path):
-        """A square below the scene, perpendicular to "up", 1.5 times the scene's size."""
-        frames = self.evaluate(self.base[None, :])
-        points = np.concatenate([frames.positions[0], frames.translations[0]]) if len(self.bodies) else frames.positions[0]
-        height = float(np.min(points @ self.up)) if len(points) else 0.0
+        """A square below the scene's lowest point, perpendicular to "up", 0.9 times the scene's size."""
         a = np.cross(self.up, [1.0, 0.0, 0.0] if abs(self.up[0]) < 0.9 else [0.0, 1.0, 0.0])
         a /= np.linalg.norm(a)
         b = np.cross(self.up, a)
-        center = self.center - (self.center @ self.up - height) * self.up
+        center = self.center - (self.center @ self.up - self.bottom) * self.up
         half = 0.45 * self.size
         corners = [center + half * (sa * a + sb * b) for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         mesh = rr.Mesh3D(vertex_positions=corners, triangle_indices=[[0, 1, 2], [0, 2, 3]], vertex_normals=[self.up] * 4, albedo_factor=_COLORS["ground"])
