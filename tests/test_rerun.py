@@ -321,3 +321,18 @@ def test_cli_modes_rrd(tmp_path, capsys):
     assert "mode" in capsys.readouterr().out and rrd_verifies(path)
     assert [kind for kind, _, _ in blueprint_views(path)].count("3D") == 2
     assert {"/modes/mode1/masses", "/modes/mode2/masses"} <= set(rrd_entities(path))
+
+
+@pytest.mark.parametrize("size, offset", [([0.1, 0.6, 0.1], [0.0, -0.3, 0.0]), ([0.4, 0.2, 0.3], [0.1, 0.2, -0.05])], ids=["hanging-bar", "offset-brick"])
+def test_inertia_box_of_a_body_without_graphics(mbs, size, offset):
+    """A body without graphics is drawn as the box of its inertia: for a uniform cuboid's inertia
+    (about the reference point, its centre of mass offset), that cuboid."""
+    from exudyn.utilities import InertiaCuboid
+
+    from exumodal.rerun import Scene
+
+    mbs.CreateRigidBody(inertia=InertiaCuboid(1000.0, size).Translated(offset))
+    mbs.Assemble()
+    vertices = Scene(mbs).bodies[0].vertices(1.0)
+    assert_allclose(vertices.min(axis=0), np.subtract(offset, np.divide(size, 2)), rtol=0, atol=1e-7)
+    assert_allclose(vertices.max(axis=0), np.add(offset, np.divide(size, 2)), rtol=0, atol=1e-7)

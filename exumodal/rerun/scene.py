@@ -29,17 +29,14 @@ pose is asked of Exudyn frame by frame.
 import math
 
 import exudyn as exu
-import exudyn.graphics
 import numpy as np
-import pyarrow as pa
 import rerun as rr
 import scipy.sparse
 from exudyn.itemInterface import MarkerKinematicTreeRigid
-from rerun.components import LineStrip3DBatch
-from rerun.encodings import Vec3DBatch
 
 from ..controllers import controllers_of
 from ..linearize import global_index
+from .meshes import BODY_COLOR, graphics_mesh, inertia_box, line_strips
 from .names import path_part
 
 _V = exu.ConfigurationType.Visualization
@@ -56,7 +53,7 @@ BEAM_SAMPLES = 9
 _MASS_POINTS = {"Mass1D", "MassPoint", "MassPoint2D", "PointMass"}
 _RIGID_BODIES = {"RigidBody", "RigidBody2D"}
 _COLORS = dict(
-    body=(120, 150, 190, 255), mass=(235, 140, 40, 255), node=(90, 90, 90, 255), beam=(40, 110, 200, 255),
+    body=BODY_COLOR, mass=(235, 140, 40, 255), node=(90, 90, 90, 255), beam=(40, 110, 200, 255),
     connector=(150, 150, 150, 255), sensed=(40, 170, 80, 255), reference=(220, 50, 50, 255), ground=(200, 200, 200, 255),
     ghost=(190, 190, 190, 90),
 )
@@ -97,50 +94,6 @@ def _at(mbs, q, evaluate):
     return np.asarray(evaluate(), dtype=float)
 
 
-def _inertia_box(mass, inertia, center, size):
-    """The uniform box with this mass and inertia about its centre (principal axes), as a mesh; a small cube if there is none."""
-    inertia = np.asarray(inertia, dtype=float)
-    axes, edges = np.eye(3), np.full(3, 0.04 * size)
-    if mass > 0 and inertia.shape == (3, 3) and np.trace(inertia) > 0:
-        moments, axes = np.linalg.eigh(inertia)
-        # I_x = m (b^2 + c^2) / 12, ...: edge^2 = 6 (I_y + I_z - I_x) / m
-        edges = np.sqrt(np.maximum(6.0 * (moments.sum() - 2.0 * moments) / mass, (0.01 * size) ** 2))
-    vertices, triangles, normals, colors = _graphics_mesh([exudyn.graphics.Brick(centerPoint=[0.0, 0.0, 0.0], size=list(edges), color=list(np.array(_COLORS["body"]) / 255))])
-    return vertices @ axes.T + np.asarray(center), triangles, normals @ axes.T, colors
-
-
-def _graphics_mesh(graphics):
-    """Vertices, triangles, vertex normals, vertex colours (RGBA 0-255) of the triangle lists in an Exudyn graphics data list."""
-    parts = [item for item in graphics or () if isinstance(item, dict) and item.get("type") == "TriangleList"]
-    vertices, triangles, normals, colors, offset = [], [], [], [], 0
-    for item in parts:
-        points, trigs = exudyn.graphics.ToPointsAndTrigs(item)
-        points = np.asarray(points, dtype=float).reshape(-1, 3)
-        trigs = np.asarray(trigs, dtype=int).reshape(-1, 3)
-        vertices.append(points)
-        triangles.append(trigs + offset)
-        given = np.asarray(item.get("normals", []), dtype=float).reshape(-1, 3)
-        normals.append(given if len(given) == len(points) else _vertex_normals(points, trigs))
-        rgba = np.asarray(item.get("colors", []), dtype=float).reshape(-1, 4)
-        if len(rgba) != len(points):
-            rgba = np.tile(np.array(_COLORS["body"]) / 255.0, (len(points), 1))
-        colors.append(np.clip(np.round(rgba * 255), 0, 255).astype(np.uint8))
-        offset += len(points)
-    if not parts:
-        return None
-    return np.concatenate(vertices), np.concatenate(triangles), np.concatenate(normals), np.concatenate(colors)
-
-
-def _vertex_normals(points, triangles):
-    """Area-weighted vertex normals of a triangle mesh (for lighting)."""
-    normals = np.zeros_like(points)
-    faces = np.cross(points[triangles[:, 1]] - points[triangles[:, 0]], points[triangles[:, 2]] - points[triangles[:, 0]])
-    for k in range(3):
-        np.add.at(normals, triangles[:, k], faces)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
-
-
 class _Body:
     """A rigid body or a kinematic-tree link: its pose from Exudyn and its mesh in body coordinates."""
 
@@ -150,7 +103,7 @@ class _Body:
 
     def drawn(self, size):
         """The mesh (vertices, triangles, normals, colours): the body's graphics, else its inertia box for a scene of ``size``."""
-        return self.mesh if self.mesh is not None else _inertia_box(*self.inertia, size)
+        return self.mesh if self.mesh is not None else inertia_box(*self.inertia, size)
 
     def vertices(self, size):
         """The vertices of the drawn mesh in body coordinates."""
@@ -226,19 +179,20 @@ class Scene:
             elif kind in _RIGID_BODIES:
                 inertia = item.get("physicsInertia", item.get("inertia", 0.0))
                 mass = item.get("physicsMass", item.get("mass", 0.0))
-                if np.ndim(inertia) == 0:  # a planar body: its inertia about z, a thin plate
-                    inertia = np.diag([inertia / 2, inertia / 2, inertia])
-                elif np.size(inertia) == 6:  # Exudyn's [Ixx, Iyy, Izz, Iyz, Ixz, Ixy]
-                    xx, yy, zz, yz, xz, xy = inertia
-                    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
                 center = list(item.get("physicsCenterOfMass", item.get("centerOfMass", [0.0, 0.0, 0.0])))
                 center = np.array(center + [0.0] * (3 - len(center)))
+                if np.ndim(inertia) == 0:  # a planar body: its inertia about z (about its centre of mass), a thin plate
+                    inertia = np.diag([inertia / 2, inertia / 2, inertia])
+                elif np.size(inertia) == 6:  # Exudyn's [Ixx, Iyy, Izz, Iyz, Ixz, Ixy] about the reference point
+                    xx, yy, zz, yz, xz, xy = inertia
+                    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+                    inertia = inertia - mass * (center @ center * np.eye(3) - np.outer(center, center))  # about the centre of mass
                 self.bodies.append(
                     _Body(
                         name,
                         lambda n=number: np.asarray(mbs.GetObjectOutputBody(n, _POSITION, [0.0, 0.0, 0.0], configuration=_V)),
                         lambda n=number: np.asarray(mbs.GetObjectOutputBody(n, _ROTATION, [0.0, 0.0, 0.0], configuration=_V)).reshape(3, 3),
-                        _graphics_mesh(item.get("VgraphicsData")),
+                        graphics_mesh(item.get("VgraphicsData")),
                         (mass, inertia, center),
                     )
                 )
@@ -247,7 +201,7 @@ class Scene:
                 graphics = item.get("VgraphicsDataList") or registered.get("graphics", [])
                 link_names = registered.get("names") or [f"{name}.link{link}" for link in range(len(item["linkMasses"]))]
                 for link, mass in enumerate(item["linkMasses"]):
-                    mesh = _graphics_mesh(graphics[link]) if link < len(graphics) else None
+                    mesh = graphics_mesh(graphics[link]) if link < len(graphics) else None
                     if mesh is None and not mass:
                         continue  # a massless frame between joints: nothing to draw
                     marker = mbs.variables[MARKERS_KEY][(number, link)]
@@ -261,7 +215,7 @@ class Scene:
                         )
                     )
             elif kind == "Ground":
-                mesh = _graphics_mesh(item.get("VgraphicsData"))
+                mesh = graphics_mesh(item.get("VgraphicsData"))
                 if mesh is not None:
                     vertices, triangles, normals, colors = mesh
                     rotation = np.asarray(item.get("referenceRotation", np.eye(3)), dtype=float).reshape(3, 3)
@@ -430,15 +384,6 @@ class Scene:
         stream.log(path, mesh, static=True)
 
 
-def _strips(points, length):
-    """Consecutive strips of ``length`` points each as Rerun's LineStrip3D arrow array (offsets computed at once, not per strip)."""
-    offsets = np.arange(0, len(points) + 1, length, dtype=np.int32)
-    # Rerun stores 32-bit positions: beyond their range (a diverged run) show the largest value instead of overflowing
-    limit = np.finfo(np.float32).max
-    inner = Vec3DBatch(np.clip(points, -limit, limit)).as_arrow_array()
-    return pa.ListArray.from_arrays(offsets, inner, type=LineStrip3DBatch._ARROW_DATATYPE)
-
-
 class _Frames:
     """The scene evaluated at a sequence of coordinates: point positions and body poses per frame."""
 
@@ -468,7 +413,7 @@ class _Frames:
             start += count
         for path, strips, length in (("beams", len(scene.beams), BEAM_SAMPLES), ("connectors", len(scene.connectors), 2)):
             if strips:
-                lines = _strips(positions[:, start : start + strips * length].reshape(frames * strips * length, 3), length)
+                lines = line_strips(positions[:, start : start + strips * length].reshape(frames * strips * length, 3), length)
                 stream.send_columns(f"{base}/{path}", indexes=indexes, columns=rr.LineStrips3D.columns(strips=lines).partition([strips] * frames))
             start += strips * length
         if scene.controllers:
