@@ -12,7 +12,7 @@ from pathlib import Path
 import exudyn as exu
 import numpy as np
 import pytest
-from helpers import blueprint_views, read_rrd, rrd_components, rrd_entities, rrd_verifies
+from helpers import blueprint_views, rrd_components, rrd_entities, rrd_verifies
 from numpy.testing import assert_allclose
 
 import exumodal

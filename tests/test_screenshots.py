@@ -62,6 +62,6 @@ def test_mode_animation_in_the_viewer(screenshots, tmp_path):
     view = image[int(0.08 * height) : int(0.95 * height), int(0.02 * width) : int(0.78 * width)]
     share, _ = differing_from_background(view)
     assert share > 0.002
-    red, green, blue = view[..., 0], view[..., 1], view[..., 2]
+    red, blue = view[..., 0], view[..., 2]
     assert np.sum((blue > 150) & (blue - red > 60)) > 500  # the animated beam, drawn in blue
     assert np.sum((np.abs(red - blue) < 12) & (red > 90) & (red < 200)) > 500  # the grey ghost

@@ -47,7 +47,7 @@ def run_layout(entity, scene, plots):
 def modes_layout(entity, scene, titles):
     """One 3-D view per animated mode (its shape over the undeformed ghost), and the table of the modes."""
     views = [
-        scene_view(entity, scene, title, contents=[f"$origin/undeformed/**", f"$origin/mode{number}/**"])
+        scene_view(entity, scene, title, contents=["$origin/undeformed/**", f"$origin/mode{number}/**"])
         for number, title in titles
     ]
     table = rrb.TextDocumentView(origin=f"/{entity}/table", name=f"{entity}: modes")
