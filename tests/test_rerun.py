@@ -336,3 +336,33 @@ def test_inertia_box_of_a_body_without_graphics(mbs, size, offset):
     vertices = Scene(mbs).bodies[0].vertices(1.0)
     assert_allclose(vertices.min(axis=0), np.subtract(offset, np.divide(size, 2)), rtol=0, atol=1e-7)
     assert_allclose(vertices.max(axis=0), np.add(offset, np.divide(size, 2)), rtol=0, atol=1e-7)
+
+
+def test_radar_example_draws_the_satellite_and_the_line_of_sight(mbs, tmp_path):
+    """examples/radar.py's satellite is at SIGHT_DISTANCE from the dish in the pass's direction
+    (-sin az cos el, cos az cos el, sin el); the line of sight ends next to it, off by the tracking error."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("example_radar", EXAMPLES / "radar.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    handles = radar.build(mbs, azimuth_reference=example.PASS.azimuth, elevation_reference=example.PASS.elevation)
+    path = tmp_path / "pass.rrd"
+    stream = exumodal.rerun.open_file(path)
+    history = exumodal.simulate(mbs, 2.0, example.STEP, recording=stream, entity="radar")
+    example.log_line_of_sight(stream, mbs, handles, history)
+    stream.disconnect()
+    assert rrd_verifies(path)
+    satellite = frames(path, "/radar/scene/satellite", "Points3D:positions")
+    origins = frames(path, "/radar/scene/line_of_sight", "Arrows3D:origins")
+    vectors = frames(path, "/radar/scene/line_of_sight", "Arrows3D:vectors")
+    assert len(satellite) == len(vectors) == 58  # about 30 per second: every 7th step of 5 ms
+    distance = example.SIGHT_DISTANCE
+    for time in satellite:
+        az, el = example.PASS.azimuth(time)[0], example.PASS.elevation(time)[0]
+        direction = [-math.sin(az) * math.cos(el), math.cos(az) * math.cos(el), math.sin(el)]
+        assert_allclose(satellite[time][0], origins[time][0] + distance * np.array(direction), rtol=0, atol=10 * FLOAT32)
+        row = rows_at(history, [time])[0]
+        error = max(abs(az - history.coordinates[row, history.column("azimuth")]), abs(el - history.coordinates[row, history.column("elevation")]))
+        miss = np.linalg.norm(origins[time][0] + vectors[time][0] - satellite[time][0])
+        assert miss <= distance * (2 * error + 1e-4)  # the mast's tilt (1e-5 rad) and the tracking error, 32-bit positions
