@@ -179,8 +179,6 @@ def _modes_along(mbs, history, times):
 
 def _progress_bar(owner, progress, steps, t_end):
     """A tqdm bar of the steps (None where there is none): ``None`` (default) shows it on a terminal once a run takes 2 s."""
-    if progress is not None and not isinstance(progress, bool):
-        raise InputTypeError(f"{owner}: progress must be True, False or None (on a terminal, for runs of more than 2 s), got {progress!r}")
     if progress is False:
         return None
     automatic = progress is None
@@ -329,10 +327,12 @@ def simulate(
     modal_at = _modal_times(owner, modal_at, t_end)
     if scene_rate is not None:
         scene_rate = positive_number(owner, "scene_rate", scene_rate)
+    if progress is not None and not isinstance(progress, bool):
+        raise InputTypeError(f"{owner}: progress must be True, False or None (on a terminal, for runs of more than 2 s), got {progress!r}")
 
     solver_settings = _settings(settings, t_end, steps, spectral_radius)
     sensors = _node_sensors(mbs)
-    bar = _progress_bar(owner, progress, steps, t_end)
+    bar = None
     if rrd is not None:
         stream = open_file(rrd)
     else:
@@ -343,6 +343,7 @@ def simulate(
     try:
         log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
         recorder = _Recorder(mbs, sensors, steps)
+        bar = _progress_bar(owner, progress, steps, t_end)
         # between spectral radius 0 and 1, generalized-alpha has state a restart cannot carry: one block
         restartable = spectral_radius in (0.0, 1.0)
         done, size = 0, min(FIRST_BLOCK, steps) if restartable else steps
