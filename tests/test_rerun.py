@@ -201,6 +201,21 @@ def test_scene_rate_none(mbs, tmp_path):
     assert "3D" not in {kind for kind, _, _ in blueprint_views(path)}
 
 
+def test_nothing_to_draw_gives_no_3d_view(mbs, tmp_path):
+    """Coordinates without a position (an ObjectGenericODE2 on a NodeGenericODE2): plots only, modes as a table only."""
+    from exudyn.itemInterface import NodeGenericODE2, ObjectGenericODE2
+
+    node = mbs.AddNode(NodeGenericODE2(referenceCoordinates=[0.0, 0.0], initialCoordinates=[0.1, 0.0], initialCoordinates_t=[0.0, 0.0], numberOfODE2Coordinates=2))
+    mbs.AddObject(ObjectGenericODE2(nodeNumbers=[node], massMatrix=np.eye(2), stiffnessMatrix=[[200.0, -100.0], [-100.0, 100.0]], dampingMatrix=np.zeros((2, 2))))
+    path = tmp_path / "generic.rrd"
+    exumodal.simulate(mbs, 0.5, 1e-3, rrd=path)
+    assert {kind for kind, _, _ in blueprint_views(path)} == {"TimeSeries"}
+    modes_path = tmp_path / "generic_modes.rrd"
+    assert exumodal.log_modes(exumodal.modal_analysis(mbs), mbs, modes_path) == [None, None]
+    assert [kind for kind, _, _ in blueprint_views(modes_path)] == ["TextDocument"]
+    assert "not visible" in next(iter(rrd_components(modes_path, "/modes/table", "TextDocument:text").values()))[0]
+
+
 # --------------------------------------------------------------------------
 # names
 # --------------------------------------------------------------------------

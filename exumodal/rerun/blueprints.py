@@ -51,4 +51,6 @@ def modes_layout(entity, scene, titles):
         for number, title in titles
     ]
     table = rrb.TextDocumentView(origin=f"/{entity}/table", name=f"{entity}: modes")
+    if scene.is_empty:  # nothing to draw: the table alone
+        return rrb.Horizontal(table, name=entity)
     return rrb.Horizontal(rrb.Grid(*views), table, column_shares=[4, 1], name=entity)

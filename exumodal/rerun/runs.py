@@ -34,9 +34,9 @@ class RunLog:
         self.names = coordinate_names(mbs)
         controllers = [(c.name, global_index(mbs, *c.sensor_coordinate)) for c in controllers_of(mbs)]
         self.signals = SignalLog(stream, entity, self.names, controllers)
-        self.scene = None
-        if scene_rate is not None:
-            self.scene = Scene(mbs)
+        scene = None if scene_rate is None else Scene(mbs)
+        self.scene = None if scene is None or scene.is_empty else scene  # nothing to draw: no empty 3-D view
+        if self.scene is not None:
             log_view_coordinates(stream, f"{entity}/scene", self.scene)
             self.scene.log_static(stream, f"{entity}/scene")
             self.every = max(1, round(1.0 / (scene_rate * step)))

@@ -167,6 +167,11 @@ class Scene:
         self.center = (low + high) / 2
         self.bottom = None if self.up is None else float(np.min(extent @ self.up))  # the lowest point, meshes included
 
+    @property
+    def is_empty(self):
+        """True if the system has nothing to draw that moves (e.g. only ``NodeGenericODE2`` coordinates without bodies)."""
+        return not (self.bodies or self.masses or self.nodes or self.beams or self.connectors)
+
     # ---- what the system holds -------------------------------------------------------------
     def _add_objects(self, objects):
         mbs = self.mbs
