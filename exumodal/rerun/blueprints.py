@@ -52,5 +52,5 @@ def modes_layout(entity, scene, titles):
     ]
     table = rrb.TextDocumentView(origin=f"/{entity}/table", name=f"{entity}: modes")
     if scene.is_empty:  # nothing to draw: the table alone
-        return rrb.Horizontal(table, name=entity)
-    return rrb.Horizontal(rrb.Grid(*views), table, column_shares=[4, 1], name=entity)
+        return rrb.Vertical(table, name=entity)
+    return rrb.Vertical(rrb.Grid(*views), table, row_shares=[4, 1], name=entity)
