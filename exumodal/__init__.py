@@ -16,6 +16,7 @@ from .errors import (
 )
 from .identify import identify_modes, zero_crossing_period
 from .linearize import CoordinateLabel, LinearizedSystem, linearize
+from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
 from .transient import TimeHistory, simulate
@@ -41,6 +42,7 @@ __all__ = [
     "identify_modes",
     "linearize",
     "load_model",
+    "log_modes",
     "modal_analysis",
     "simulate",
     "solve_modes",

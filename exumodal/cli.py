@@ -22,7 +22,9 @@ from pathlib import Path
 
 import exudyn as exu
 
-from . import identify, rerun_logging
+from . import identify
+from .rerun import log_modes
+from .rerun import streams as rerun_logging
 from .checks import nonnegative_number, positive_integer, positive_number
 from .eigen import solve_modes
 from .errors import ExumodalError, InputTypeError, OutputPathError, ParameterError, one_line
@@ -214,9 +216,13 @@ def modes_json(lin, result, at):
 
 def _modes(arguments, out):
     n_modes = None if arguments.n_modes is None else positive_integer("--n-modes", "N", arguments.n_modes)
+    if arguments.rrd is not None:
+        _check_rrd_target(arguments.rrd, arguments.force)
     _, mbs = _build_script(arguments)
     lin = linearize(mbs, include_controllers=not arguments.classical, at=arguments.at)
     result = solve_modes(lin, n_modes=n_modes)
+    if arguments.rrd is not None:
+        log_modes(result, mbs, arguments.rrd, at=lin.coordinates)
     if arguments.json:
         _print_json(out, modes_json(lin, result, arguments.at))
     else:
@@ -317,10 +323,11 @@ def _parser():
         )
         return command
 
-    modes = script_command("modes", "print the modal table of a model script", [], at="initial")
+    modes = script_command("modes", "print the modal table of a model script", [rrd_safety], at="initial")
     modes.add_argument("--n-modes", type=int, metavar="N", help="only the N modes of lowest natural frequency")
     modes.add_argument("--classical", action="store_true", help="mechanics only: leave the controllers out")
     modes.add_argument("--require-stable", action="store_true", help="exit with code 1 if a mode grows (Re lambda > 0)")
+    modes.add_argument("--rrd", metavar="PATH", help="write the modes as animations of the 3-D scene to this Rerun file")
     modes.set_defaults(run=_modes)
 
     # the transient oscillates about the static equilibrium under the model's loads

@@ -42,19 +42,40 @@ def upper_half(eigenvalues):
 
 
 def read_rrd(path):
-    """Read a Rerun file back with Rerun's own reader: {entity path: (times [s], values)} of its scalar series."""
+    """Read a Rerun file back with Rerun's own reader: {"<entity path>/<series name>": (times [s], values)} of its scalar series.
+
+    exumodal logs a group (coordinates, velocities, ...) as one entity with a row of scalars per
+    time and the series' names in a static ``SeriesLines``; each column becomes one series here.
+    """
     import rerun as rr
 
-    series = {}
+    names, columns = {}, {}
     for chunk in rr.chunk.RrdReader(str(path)).stream():
         batch = chunk.to_record_batch()
-        if "Scalars:scalars" not in batch.schema.names:
-            continue
-        times = batch.column("time").cast("int64").to_numpy() / 1e9
-        values = batch.column("Scalars:scalars").flatten().to_numpy()
-        previous = series.get(chunk.entity_path, (np.zeros(0), np.zeros(0)))
-        series[chunk.entity_path] = (np.concatenate([previous[0], times]), np.concatenate([previous[1], values]))
+        if "SeriesLines:names" in batch.schema.names:
+            names[chunk.entity_path] = batch.column("SeriesLines:names").to_pylist()[0]
+        if "Scalars:scalars" in batch.schema.names:
+            times = batch.column("time").cast("int64").to_numpy() / 1e9
+            rows = batch.column("Scalars:scalars").to_pylist()
+            columns.setdefault(chunk.entity_path, []).append((times, np.array(rows, dtype=float)))
+    series = {}
+    for entity, parts in columns.items():
+        times = np.concatenate([t for t, _ in parts])
+        values = np.concatenate([v for _, v in parts])
+        order = np.argsort(times, kind="stable")
+        for k, name in enumerate(names[entity]):
+            series[f"{entity}/{name}"] = (times[order], values[order, k])
     return series
+
+
+def rrd_entities(path):
+    """The entity paths of a Rerun file and the component columns logged to each (static and temporal), by Rerun's reader."""
+    import rerun as rr
+
+    entities = {}
+    for chunk in rr.chunk.RrdReader(str(path)).stream():
+        entities.setdefault(chunk.entity_path, set()).update(chunk.to_record_batch().schema.names)
+    return entities
 
 
 def rrd_verifies(path):
@@ -64,3 +85,42 @@ def rrd_verifies(path):
 
     done = subprocess.run([sys.executable, "-m", "rerun", "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
     return done.returncode == 0
+
+
+def blueprint_views(path):
+    """The views of a Rerun file's default blueprint: [(kind, title, origin)], by Rerun's reader.
+
+    exumodal sends a stream's blueprint again with each run it logs, each one holding the views of
+    all runs so far; the viewer takes the last one sent, which is the one with the most views.
+    """
+    import rerun as rr
+
+    reader = rr.chunk.RrdReader(str(path))
+    blueprints = []
+    for store in reader.blueprints():
+        views = []
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            if "ViewBlueprint:space_origin" in batch.schema.names:
+                kind, title, origin = (batch.column(f"ViewBlueprint:{name}").to_pylist()[-1][0] for name in ("class_identifier", "display_name", "space_origin"))
+                views.append((kind, title, origin))
+        blueprints.append(views)
+    return max(blueprints, key=len)
+
+
+def rrd_components(path, entity, component):
+    """{time or sequence value: the rows' values} of one component of one entity, e.g. ("/run/scene/masses", "Points3D:positions")."""
+    import rerun as rr
+
+    rows = {}
+    for chunk in rr.chunk.RrdReader(str(path)).stream():
+        if chunk.entity_path != entity:
+            continue
+        batch = chunk.to_record_batch()
+        if component not in batch.schema.names:
+            continue
+        index = next((name for name in ("time", "mode_phase") if name in batch.schema.names), None)
+        keys = [None] * batch.num_rows if index is None else batch.column(index).cast("int64").to_pylist()
+        for key, value in zip(keys, batch.column(component).to_pylist()):
+            rows[key if key is None or index == "mode_phase" else key / 1e9] = value
+    return rows

@@ -272,7 +272,7 @@ def test_traceback_option_shows_the_whole_thing(tmp_path):
         (["verify", TWO_MASS, "--t-end", "-1"], "--t-end: T must be > 0, got -1.0"),
         (["verify", TWO_MASS, "--t-end", "1", "--t-start", "2"], "--t-start: T must be in [0, --t-end=1.0), got 2.0"),
         (["verify", TWO_MASS, "--spectral-radius", "1.5"], "--spectral-radius: R must be in [0, 1], got 1.5"),
-        (["verify", TWO_MASS, "--t-end", "1", "--channel", "node9/q0"], "no coordinate 'node9/q0'; it has node1/q0, node2/q0"),
+        (["verify", TWO_MASS, "--t-end", "1", "--channel", "node9/q0"], "no coordinate 'node9/q0'; it has node1/q0 (node1/x), node2/q0 (node2/x)"),
     ],
     ids=["command", "no-script", "unknown-parameter", "no-value", "zero-modes", "too-many-modes", "bad-at", "negative-t-end", "late-t-start", "spectral-radius", "unknown-channel"],
 )
@@ -362,7 +362,7 @@ def test_rrd_replacing_a_rerun_file_is_said(tmp_path):
     assert (tmp_path / "two.rrd").read_bytes()[:4] == b"RRF2"  # what rerun-sdk 0.41 writes
     second = run("verify", TWO_MASS, "--t-end", "1", "--rrd", "two.rrd", cwd=tmp_path)
     assert second.returncode == 0 and second.stderr == "exumodal: replacing the Rerun file 'two.rrd'\n"
-    times, _ = read_rrd(tmp_path / "two.rrd")["/model/coordinates/node1/q0"]
+    times, _ = read_rrd(tmp_path / "two.rrd")["/model/coordinates/node1/x"]
     assert_allclose(times.max(), 1.0, rtol=1e-12)  # the second run's, not the first's
 
 
