@@ -15,6 +15,7 @@ import argparse
 import ast
 import contextlib
 import json
+import math
 import sys
 import traceback
 import warnings
@@ -186,9 +187,10 @@ def modes_json(lin, result, at):
     dict
         ``labels`` (one per coordinate, e.g. ``"node1/q0"``), ``operating_point``
         (``at``, ``time`` [s], ``coordinates``, ``velocities`` in the order of
-        ``labels``), ``modes`` (per mode: ``kind``, ``eigenvalue`` [re, im]
-        [1/s], ``f_n_hz``, ``f_d_hz``, ``zeta``, ``backward_error``,
-        ``shape``: [re, im] per coordinate) and ``is_stable``.
+        ``labels``, ``is_equilibrium``), ``modes`` (per mode: ``kind``,
+        ``eigenvalue`` [re, im] [1/s], ``f_n_hz``, ``f_d_hz``, ``zeta``,
+        ``backward_error``, ``condition_number``, ``error_bound`` [1/s]
+        (null where infinite), ``shape``: [re, im] per coordinate) and ``is_stable``.
     """
     modes = [
         dict(
@@ -198,19 +200,29 @@ def modes_json(lin, result, at):
             f_d_hz=f_d,
             zeta=zeta,
             backward_error=error,
+            condition_number=condition if math.isfinite(condition) else None,
+            error_bound=bound if math.isfinite(bound) else None,
             shape=[[entry.real, entry.imag] for entry in shape],
         )
-        for kind, value, f_n, f_d, zeta, error, shape in zip(
+        for kind, value, f_n, f_d, zeta, error, condition, bound, shape in zip(
             result.kinds,
             result.eigenvalues.tolist(),
             result.natural_frequencies_hz.tolist(),
             result.damped_frequencies_hz.tolist(),
             result.damping_ratios.tolist(),
             result.backward_errors.tolist(),
+            result.condition_numbers.tolist(),
+            result.error_bounds.tolist(),
             result.shapes.T.tolist(),
         )
     ]
-    operating_point = dict(at=at, time=lin.time, coordinates=lin.coordinates.tolist(), velocities=lin.velocities.tolist())
+    operating_point = dict(
+        at=at,
+        time=lin.time,
+        coordinates=lin.coordinates.tolist(),
+        velocities=lin.velocities.tolist(),
+        is_equilibrium=lin.is_equilibrium,
+    )
     return dict(labels=[str(label) for label in result.labels], operating_point=operating_point, modes=modes, is_stable=result.is_stable)
 
 
@@ -264,10 +276,11 @@ def _verify(arguments, out):
         modes = [
             dict(
                 mode=c.mode,
-                modal=[c.modal.real, c.modal.imag],
+                modal=None if c.modal is None else [c.modal.real, c.modal.imag],
                 transient=None if c.identified is None else [c.identified.real, c.identified.imag],
                 frequency_error=c.frequency_error,
                 damping_error=c.damping_error,
+                verdict=c.verdict,
             )
             for c in run.comparisons
         ]
@@ -285,9 +298,9 @@ def _verify(arguments, out):
         )
     else:
         print(f"{run.modal.table()}\n\n{run.table()}", file=out)
-        print(f"agree: {tolerances}" if run.agrees else f"DISAGREEMENT: see the rows (agreement is {tolerances}, every mode excited)", file=out)
+        print(f"agree: {tolerances}" if run.agrees else f"DISAGREEMENT: see the rows (agreement is {tolerances}, every mode predicted and seen)", file=out)
     if not run.agrees:
-        print(f"exumodal: verify: modal and transient modes disagree (agreement is {tolerances}, every mode excited)", file=sys.stderr)
+        print(f"exumodal: verify: modal and transient modes disagree (agreement is {tolerances}, every mode predicted and seen)", file=sys.stderr)
         return 1
     return 0
 

@@ -70,12 +70,21 @@ class TimeHistory:
 
     def column(self, label):
         """Return the index of the column of a coordinate label, its string form (``"node1/q0"``) or its name (``"node1/x"``)."""
-        labels = [str(item) for item in self.labels]
-        for known in (labels, list(self.names)):
-            if str(label) in known:
-                return known.index(str(label))
-        named = ", ".join(f"{label} ({name})" if name != label else label for label, name in zip(labels, self.names))
-        raise ParameterError(f"TimeHistory: no coordinate {str(label)!r}; it has {named}")
+        return self.columns_of(self.labels, self.names)(label)
+
+    @staticmethod
+    def columns_of(labels, names):
+        """A function label -> column index over coordinates with these labels and names (raises ParameterError)."""
+        labels = [str(item) for item in labels]
+
+        def column(label):
+            for known in (labels, list(names)):
+                if str(label) in known:
+                    return known.index(str(label))
+            named = ", ".join(f"{label} ({name})" if name != label else label for label, name in zip(labels, names))
+            raise ParameterError(f"TimeHistory: no coordinate {str(label)!r}; it has {named}")
+
+        return column
 
 
 def _node_sensors(mbs):
@@ -134,7 +143,11 @@ class _Recorder:
     def block(self, skip):
         """The rows stored since the last solve (Exudyn resets the sensors' storage), without the first ``skip``,
         up to the first non-finite one; (the rows as a TimeHistory, whether a non-finite row ended them)."""
-        stored = {node: [np.atleast_2d(self.mbs.GetSensorStoredData(sensor))[skip:] for sensor in pair] for node, pair in self.sensors.items()}
+        stored = {
+            # nothing stored (a failure in the first step) comes as an empty array: no rows
+            node: [np.asarray(self.mbs.GetSensorStoredData(sensor)).reshape(-1, 1 + len(self.columns[node]))[skip:] for sensor in pair]
+            for node, pair in self.sensors.items()
+        }
         rows = min((len(data[0]) for data in stored.values()), default=0)
         rows = min(rows, len(self.time) - self.filled)
         block = slice(self.filled, self.filled + rows)

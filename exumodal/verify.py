@@ -3,16 +3,21 @@
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.optimize
 
 from .eigen import modal_analysis
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
-from .transient import simulate
+from .linearize import coordinate_labels
+from .rerun import coordinate_names
+from .transient import TimeHistory, simulate
 
 # an identified mode whose amplitude is below this fraction of the largest is not excited (or is round-off)
 _EXCITED = 1e-6
-# a modal and an identified eigenvalue closer than this (relative) are the same mode
-_SAME_MODE = 1e-2
+# a modal and an identified mode further apart than this (relative) are not paired: they are different modes
+_PAIRING = 0.1
+# an identified pole that moves less than this (|lambda| window < this) over the window is a drift, not a mode
+_DRIFT = 0.1
 #: Verification.agrees: the largest relative difference of the damped frequencies (of |lambda| for a real
 #: mode) of modal and transient; the trapezoidal rule's own error (omega h)^2 / 12 stays below it up to
 #: omega h = 0.109, i.e. with 58 steps per period or more
@@ -21,30 +26,54 @@ FREQUENCY_TOLERANCE = 1e-3
 DAMPING_TOLERANCE = 1e-3
 
 
+def _zeta(value):
+    return -value.real / abs(value) + 0.0
+
+
 @dataclass(frozen=True)
 class ModeComparison:
-    """One mode of the modal solve beside the transient's.
+    """A mode of the modal solve beside the transient's.
 
-    ``identified`` is None when the transient did not excite (or resolve) the mode.
+    ``modal`` is None for a mode the transient shows that the modal solve
+    does not predict (``mode`` is then None too), ``identified`` None for a
+    predicted mode the transient does not show.
     """
 
-    mode: int
-    modal: complex
+    mode: int | None
+    modal: complex | None
     identified: complex | None
 
     @property
     def frequency_error(self):
-        """(f_d transient - f_d modal) / f_d modal, or None."""
-        if self.identified is None or self.modal.imag == 0:
+        """(f transient - f modal) / f modal, of the damped frequencies (of |lambda| for a real mode), or None."""
+        if self.identified is None or self.modal is None:
             return None
+        if self.modal.imag == 0:
+            return abs(self.identified) / abs(self.modal) - 1.0
         return (abs(self.identified.imag) - abs(self.modal.imag)) / abs(self.modal.imag)
 
     @property
     def damping_error(self):
         """zeta transient - zeta modal, or None."""
-        if self.identified is None:
+        if self.identified is None or self.modal is None:
             return None
-        return -self.identified.real / abs(self.identified) + self.modal.real / abs(self.modal)
+        return _zeta(self.identified) - _zeta(self.modal)
+
+    @property
+    def agrees(self):
+        """Both present, frequency within :data:`FREQUENCY_TOLERANCE` (relative), zeta within :data:`DAMPING_TOLERANCE`."""
+        if self.identified is None or self.modal is None:
+            return False
+        return abs(self.frequency_error) <= FREQUENCY_TOLERANCE and abs(self.damping_error) <= DAMPING_TOLERANCE
+
+    @property
+    def verdict(self):
+        """What the comparison says, in words."""
+        if self.modal is None:
+            return "UNPREDICTED: in the transient only"
+        if self.identified is None:
+            return "MISSING: not in the transient"
+        return "agrees" if self.agrees else "DIFFERS"
 
 
 @dataclass(frozen=True)
@@ -60,7 +89,8 @@ class Verification:
     history : TimeHistory
         The transient.
     comparisons : tuple of ModeComparison
-        One per non-rigid modal mode below pi / (2 step).
+        Every non-rigid modal mode the step resolves and every mode the
+        transient shows, paired where they are the same mode, by frequency.
     period : float or None
         With a single oscillatory mode: its period from the velocity's zero
         crossings (the reference's method) [s].
@@ -74,64 +104,63 @@ class Verification:
 
     @property
     def max_frequency_error(self):
-        """Largest |relative damped-frequency difference| over the compared modes."""
+        """Largest |relative frequency difference| over the paired modes."""
         errors = [abs(c.frequency_error) for c in self.comparisons if c.frequency_error is not None]
         return max(errors, default=None)
 
     @property
     def max_damping_error(self):
-        """Largest |damping-ratio difference| over the compared modes."""
+        """Largest |damping-ratio difference| over the paired modes."""
         errors = [abs(c.damping_error) for c in self.comparisons if c.damping_error is not None]
         return max(errors, default=None)
 
     @property
     def agrees(self):
-        """True if the transient confirms every compared mode.
+        """True if the transient confirms the modal solve: every comparison agrees.
 
-        Each compared mode was identified from the transient, with its damped
-        frequency (``|lambda|`` for a real mode) within
-        :data:`FREQUENCY_TOLERANCE` (relative) and its damping ratio within
-        :data:`DAMPING_TOLERANCE` of the modal one. A mode the transient did
-        not excite is not confirmed; with no mode compared, nothing is.
+        Every predicted mode was identified from the transient, every mode the
+        transient shows was predicted, and each pair is within
+        :data:`FREQUENCY_TOLERANCE` and :data:`DAMPING_TOLERANCE`. With
+        nothing compared, nothing is confirmed.
         """
-
-        def confirmed(c):
-            if c.identified is None:
-                return False
-            frequency = c.frequency_error if c.frequency_error is not None else abs(c.identified) / abs(c.modal) - 1.0
-            return abs(frequency) <= FREQUENCY_TOLERANCE and abs(c.damping_error) <= DAMPING_TOLERANCE
-
-        return bool(self.comparisons) and all(confirmed(c) for c in self.comparisons)
+        return bool(self.comparisons) and all(c.agrees for c in self.comparisons)
 
     def table(self):
-        """Return the comparison as a text table."""
-        header = f"{'mode':>4}  {'f_d modal [Hz]':>14}  {'f_d transient':>14}  {'rel. diff':>10}  {'zeta modal':>10}  {'zeta transient':>14}  {'diff':>10}"
+        """Return the comparison as a text table: one row per pair, predicted-only and transient-only mode."""
+        header = (
+            f"{'mode':>4}  {'f_d modal [Hz]':>14}  {'f_d transient':>14}  {'rel. diff':>10}  "
+            f"{'zeta modal':>10}  {'zeta transient':>14}  {'diff':>10}  verdict"
+        )
         rows = [header, "-" * len(header)]
         for c in self.comparisons:
-            f_modal, zeta_modal = abs(c.modal.imag) / (2 * np.pi), -c.modal.real / abs(c.modal)
-            if c.identified is None:
-                rows.append(f"{c.mode:>4}  {f_modal:>14.8g}  {'not excited':>14}  {'':>10}  {zeta_modal:>10.6f}")
-                continue
-            f_transient, zeta_transient = abs(c.identified.imag) / (2 * np.pi), -c.identified.real / abs(c.identified)
-            frequency_error = "" if c.frequency_error is None else f"{c.frequency_error:.2e}"
-            rows.append(
-                f"{c.mode:>4}  {f_modal:>14.8g}  {f_transient:>14.8g}  {frequency_error:>10}  "
-                f"{zeta_modal:>10.6f}  {zeta_transient:>14.6f}  {c.damping_error:>10.2e}"
-            )
+            cells = [f"{'' if c.mode is None else c.mode:>4}"]
+            for value in (c.modal, c.identified):
+                cells.append(f"{'':>14}" if value is None else f"{abs(value.imag) / (2 * np.pi):>14.8g}")
+            cells.append(f"{'':>10}" if c.frequency_error is None else f"{c.frequency_error:>10.2e}")
+            for value, width in ((c.modal, 10), (c.identified, 14)):
+                cells.append(f"{'':>{width}}" if value is None else f"{_zeta(value):>{width}.6f}")
+            cells.append(f"{'':>10}" if c.damping_error is None else f"{c.damping_error:>10.2e}")
+            rows.append("  ".join(cells + [c.verdict]))
         if self.period is not None:
             rows.append(f"period from the velocity's zero crossings: {self.period:.8g} s")
         return "\n".join(rows)
 
 
-def _excited_modes(identified, step):
-    """The identified modes above round-off and below the Nyquist frequency (the integrator's own root)."""
-    amplitude = identified.amplitudes.max(axis=1) if len(identified) else np.zeros(0)
-    keep = (amplitude >= _EXCITED * amplitude.max(initial=0.0)) & (identified.damped_frequencies < np.pi / (2 * step))
+def _shown_modes(identified, step, window):
+    """The identified modes above round-off, below half the Nyquist frequency (not the integrator's own root) and not drifts."""
+    if not len(identified):
+        return np.zeros(0, dtype=complex)
+    amplitude = identified.amplitudes.max(axis=1)
+    keep = (
+        (amplitude >= _EXCITED * amplitude.max())
+        & (identified.damped_frequencies < np.pi / (2 * step))
+        & (np.abs(identified.eigenvalues) * window >= _DRIFT)
+    )
     return identified.eigenvalues[keep]
 
 
-def compare(modal, identified, step):
-    """Pair each non-rigid modal mode below half the Nyquist frequency with the nearest excited identified mode.
+def compare(modal, identified, step, window):
+    """Pair the modal modes the step resolves with the modes the transient shows.
 
     Parameters
     ----------
@@ -140,27 +169,33 @@ def compare(modal, identified, step):
     identified : IdentifiedModes
         Modes identified from the transient.
     step : float
-        The transient's time step [s] (modes near its Nyquist frequency are
-        the integrator's, not the model's).
+        The transient's time step [s]: modes faster than pi / (2 step) are the
+        integrator's business, not compared.
+    window : float
+        Length of the identification window [s]: a pole that changes by less
+        than a tenth over it is a drift (a free body's motion), not a mode.
 
     Returns
     -------
     tuple of ModeComparison
-        One per compared mode; modes faster than pi / (2 step) are left out:
-        the transient does not resolve them.
+        Modal and identified modes paired by an assignment of least relative
+        distance |lambda_identified - lambda_modal| / |lambda_modal|; pairs
+        more than 10 % apart are two modes, each reported alone. Sorted by
+        frequency.
     """
-    candidates = _excited_modes(identified, step)
-    comparisons = []
-    for mode, (value, kind) in enumerate(zip(modal.eigenvalues, modal.kinds), start=1):
-        if kind == "rigid" or abs(value) >= np.pi / (2 * step):
-            continue
-        match = None
-        if len(candidates):
-            distance = np.abs(candidates - value) / abs(value)
-            if distance.min() <= _SAME_MODE:
-                match = complex(candidates[np.argmin(distance)])
-        comparisons.append(ModeComparison(mode=mode, modal=complex(value), identified=match))
-    return tuple(comparisons)
+    predicted = [(number, complex(value)) for number, (value, kind) in enumerate(zip(modal.eigenvalues, modal.kinds), start=1)
+                 if kind != "rigid" and abs(value) < np.pi / (2 * step)]
+    shown = [complex(value) for value in _shown_modes(identified, step, window)]
+    pairs = []
+    if predicted and shown:
+        values = np.array([value for _, value in predicted])
+        distance = np.abs(np.array(shown)[None, :] - values[:, None]) / np.abs(values)[:, None]
+        pairs = [(i, j) for i, j in zip(*scipy.optimize.linear_sum_assignment(distance)) if distance[i, j] <= _PAIRING]
+    paired_modal, paired_shown = {i for i, _ in pairs}, {j for _, j in pairs}
+    comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=shown[j]) for i, j in pairs]
+    comparisons += [ModeComparison(mode=number, modal=value, identified=None) for i, (number, value) in enumerate(predicted) if i not in paired_modal]
+    comparisons += [ModeComparison(mode=None, modal=None, identified=value) for j, value in enumerate(shown) if j not in paired_shown]
+    return tuple(sorted(comparisons, key=lambda c: abs(c.modal if c.modal is not None else c.identified)))
 
 
 def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at="static", t_start=None, channels=None, **simulate_kwargs):
@@ -200,6 +235,10 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
         If the transient does not move.
     """
     modal = modal_analysis(mbs, at=at)
+    if channels is not None:  # before the run: a wrong name is told at once
+        column = TimeHistory.columns_of(coordinate_labels(mbs), coordinate_names(mbs))
+        for label in channels:
+            column(label)
     history = simulate(mbs, t_end, step, rrd=rrd, recording=recording, entity=entity, **simulate_kwargs)
     if not np.any(history.velocities):
         raise ModelError("verify: the transient stays at rest (no load, no initial velocity): it shows no modes")
@@ -210,4 +249,6 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
         strongest = np.argmax(np.abs(history.velocities[:, columns]).max(axis=0))
         window = slice(None) if t_start is None else history.time >= t_start
         period = zero_crossing_period(history.time[window], history.velocities[window][:, columns][:, strongest])
-    return Verification(modal=modal, identified=identified, history=history, comparisons=compare(modal, identified, step), period=period)
+    window = history.time[-1] - (history.time[0] if t_start is None else t_start)
+    comparisons = compare(modal, identified, step, window)
+    return Verification(modal=modal, identified=identified, history=history, comparisons=comparisons, period=period)

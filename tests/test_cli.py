@@ -434,8 +434,10 @@ def test_verify_t_start_after_a_load_change(tmp_path):
     assert_allclose(json.loads(after.stdout)["period_s"], period, rtol=1e-5)
     whole = run("verify", path, "--t-end", "3", "--json", cwd=tmp_path)
     assert abs(json.loads(whole.stdout)["period_s"] / period - 1) > 1e-3  # the load step is inside the window
-    # 6. warnings: one clean line each, advice in the command line's options
-    (warning,) = whole.stderr.splitlines()
+    # 6. warnings: one clean line each, advice in the command line's options; the poles fitted to the
+    # load step are modes the modal solve does not predict: verify disagrees
+    warning, disagreement = whole.stderr.splitlines()
+    assert whole.returncode == 1 and disagreement.startswith("exumodal: verify: modal and transient modes disagree")
     assert warning.startswith("exumodal: AccuracyWarning: identify_modes: all ")
     assert "(--t-start)" in warning and "(--channel)" in warning and "order=" not in warning
     assert ".py:" not in warning and "warnings.warn" not in warning
@@ -484,3 +486,47 @@ def test_warnings_are_one_line_each(tmp_path):
     done = run("modes", path, "--at", "static", cwd=tmp_path)
     assert done.returncode == 0
     assert done.stderr == "exumodal: AccuracyWarning: this model is approximate\nexumodal: UserWarning: so is this one\n"
+
+
+# --- issue 8: what the command line says about the operating point and a hidden controller ------------------
+
+LOAD_CONTROLLER = """\
+    \"\"\"The README's two-mass model with its PD written as a load user function, its dependency not declared.\"\"\"
+    import exudyn as exu
+    from exudyn.itemInterface import LoadCoordinate
+    from exumodal.models import chain
+
+    def build(mbs):
+        markers = chain.build(mbs, n=2, mass=[1.0, 0.5], stiffness=[100.0, 50.0], damping=0.4, force=0.0).markers
+        sensed = mbs.GetMarker(markers[0])["nodeNumber"]
+
+        def pd(mbs_, t, load):
+            x = mbs_.GetNodeOutput(sensed, exu.OutputVariableType.Coordinates)
+            v = mbs_.GetNodeOutput(sensed, exu.OutputVariableType.Coordinates_t)
+            return 1.0 - 40.0 * x - 0.5 * v
+
+        mbs.AddLoad(LoadCoordinate(markerNumber=markers[1], load=0.0, loadUserFunction=pd))
+    """
+
+
+def test_verify_exposes_a_controller_the_linearization_cannot_see(tmp_path):
+    """The modal solve sees the mechanics only (1.13, 2.25 Hz), the transient swings at 1.46, 2.05 Hz: exit 1, said why."""
+    done = run("verify", script(tmp_path, LOAD_CONTROLLER), "--t-end", "20", cwd=tmp_path)
+    assert done.returncode == 1
+    warning, disagreement = done.stderr.splitlines()
+    assert warning.startswith("exumodal: ClosedLoopWarning: linearize: the forces of load user function(s) 1 (load1)")
+    assert disagreement.startswith("exumodal: verify: modal and transient modes disagree")
+    table = done.stdout[done.stdout.index("f_d modal [Hz]") :]
+    assert "UNPREDICTED: in the transient only" in table and "agrees" not in table.splitlines()[2]
+    expected, _ = two_mass_eigenvalues()
+    for value in expected:  # every mode the transient shows is listed
+        assert f"{abs(value.imag) / (2 * math.pi):.3f}" in table
+
+
+def test_modes_json_says_whether_it_is_an_equilibrium_and_how_accurate(tmp_path):
+    initial = json.loads(run("modes", TWO_MASS, "--json", cwd=tmp_path).stdout)
+    static = json.loads(run("modes", TWO_MASS, "--json", "--at", "static", cwd=tmp_path).stdout)
+    assert initial["operating_point"]["is_equilibrium"] is False and static["operating_point"]["is_equilibrium"] is True
+    for mode in static["modes"]:
+        eigenvalue = complex(*mode["eigenvalue"])
+        assert 0 < mode["error_bound"] < 1e-12 * abs(eigenvalue) and mode["condition_number"] >= 1.0

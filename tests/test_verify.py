@@ -82,3 +82,72 @@ def test_model_at_rest_cannot_be_verified(mbs):
     one_dof.build(mbs, k=100.0, force=0.0)
     with pytest.raises(exumodal.ModelError, match="verify: the transient stays at rest"):
         verify(mbs, 1.0)
+
+
+TWO_MASS = dict(masses=[1.0, 0.5], springs=[100.0, 50.0], dampers=[0.4, 0.4], kp=40.0, kd=0.5, force=1.0)
+
+
+def two_mass_with_a_load_controller(mbs):
+    """The README's two-mass model, its PD (sensed at mass 1, pushing mass 2) written as a load user function
+    whose dependency on mass 1 is not declared: Exudyn's Jacobian cannot see it."""
+    import exudyn as exu
+    from exudyn.itemInterface import LoadCoordinate
+
+    from helpers import add_chain
+
+    p = TWO_MASS
+    markers = add_chain(mbs, p["masses"], p["springs"], p["dampers"])
+    sensed = mbs.GetMarker(markers[0])["nodeNumber"]
+
+    def pd(mbs_, t, load):
+        x = mbs_.GetNodeOutput(sensed, exu.OutputVariableType.Coordinates)
+        v = mbs_.GetNodeOutput(sensed, exu.OutputVariableType.Coordinates_t)
+        return p["force"] - p["kp"] * x - p["kd"] * v
+
+    mbs.AddLoad(LoadCoordinate(markerNumber=markers[1], load=0.0, loadUserFunction=pd))
+
+
+def test_a_controller_the_linearization_cannot_see_is_caught(mbs):
+    """linearize warns that the load is left out; the transient shows the closed loop's modes, which verify lists
+    as unpredicted or differing, and it disagrees (the hand-assembled closed loop: 1.46 and 2.05 Hz)."""
+    from helpers import chain_matrices, companion_eigenvalues, upper_half
+
+    two_mass_with_a_load_controller(mbs)
+    with pytest.warns(exumodal.ClosedLoopWarning, match="left out of the closed loop"):
+        run = verify(mbs, 20.0)
+    M, D, K = chain_matrices(TWO_MASS["masses"], TWO_MASS["springs"], TWO_MASS["dampers"])
+    open_loop = upper_half(companion_eigenvalues(M, D, K))
+    K[1, 0] += TWO_MASS["kp"]
+    D[1, 0] += TWO_MASS["kd"]
+    closed_loop = upper_half(companion_eigenvalues(M, D, K))
+    assert_allclose(np.abs(closed_loop.imag) / (2 * np.pi), [1.46, 2.05], rtol=5e-3)
+    assert_allclose(np.sort_complex(run.modal.eigenvalues), open_loop, rtol=1e-8)  # what the linearization saw: 1.13, 2.25 Hz
+    assert not run.agrees
+    seen = [c.identified for c in run.comparisons if c.identified is not None]
+    assert_allclose(np.sort_complex(seen), closed_loop, rtol=1e-4)  # the transient's modes, every one listed
+    assert {c.verdict for c in run.comparisons} <= {"DIFFERS", "MISSING: not in the transient", "UNPREDICTED: in the transient only"}
+    assert "UNPREDICTED" in run.table() and "agrees" not in run.table()
+
+
+def test_verify_lists_pairs_in_the_table(mbs):
+    """The chain with two controllers: every modal mode paired with the transient's, each row saying so."""
+    chain.build(mbs, n=3, damping=0.3, controllers=[dict(sensor=0, actuator=2, kp=30.0, kd=2.0), dict(sensor=1, kp=10.0)])
+    run = verify(mbs, 30.0)
+    assert run.agrees
+    assert [c.verdict for c in run.comparisons] == ["agrees"] * 3
+    assert [c.mode for c in run.comparisons] == [1, 2, 3]
+
+
+def test_a_failure_in_the_first_step_is_a_simulation_error(mbs):
+    """A load user function that raises at once: SimulationError at t = 0 with the user's error as its cause."""
+    from exudyn.itemInterface import LoadCoordinate
+
+    handles = one_dof.build(mbs, force=0.0)
+
+    def broken(mbs_, t, load):
+        raise ValueError("the sensor is not connected")
+
+    mbs.AddLoad(LoadCoordinate(markerNumber=handles.marker, loadUserFunction=broken))
+    with pytest.raises(exumodal.SimulationError, match="the sensor is not connected") as failure:
+        exumodal.simulate(mbs, 1.0)
+    assert failure.value.time == pytest.approx(0.0, abs=1e-3)

@@ -123,12 +123,14 @@ def _negligible(accelerations, M, K, length):
     return np.abs(accelerations).max(initial=0.0) <= 1e3 * _EPS * scale
 
 
-def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
+def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check_loads=True):
     """The system's matrices, forces and consistent accelerations at one state (see :class:`State`).
 
     ``include_controllers=False`` leaves out exumodal's controllers and the
     state dependence of every load user function (the mechanics only); the
-    accelerations are those of the whole system either way.
+    accelerations are those of the whole system either way. ``check_loads``:
+    warn (:class:`ClosedLoopWarning`) where a load user function's state
+    dependence is not in Exudyn's Jacobian.
     """
     with initial_state(mbs, coordinates, velocities):
         accelerations, multipliers = _exudyn_accelerations(mbs, time)
@@ -137,7 +139,7 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True):
     if loads:
         with without_load_user_functions(mbs, loads):
             K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
-        unseen = include_controllers and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
+        unseen = include_controllers and check_loads and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
         if unseen > _UNSEEN:
             names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
             warnings.warn(
@@ -216,7 +218,7 @@ def static_equilibrium(mbs, settings=None):
     n = mbs.systemData.ODE2Size()
     coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
     length = NodeCharts(mbs, coordinates, np.zeros(n)).length
-    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time), length)
+    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False), length)
     if is_equilibrium(residuals):
         return coordinates, time
     for _ in range(2):
@@ -232,7 +234,7 @@ def static_equilibrium(mbs, settings=None):
                     "pass static_settings= (e.g. load steps, staticSolver.newton tolerances)"
                 )
             coordinates = np.array(mbs.systemData.GetODE2Coordinates(CURRENT))
-        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time), length)
+        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False), length)
         if is_equilibrium(residuals):
             return coordinates, time
     raise ModelError(
