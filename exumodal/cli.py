@@ -29,7 +29,7 @@ from .rerun import streams as rerun_logging
 from .checks import nonnegative_number, positive_integer, positive_number
 from .eigen import solve_modes
 from .errors import ExumodalError, InputTypeError, OutputPathError, ParameterError, one_line
-from .linearize import linearize
+from .linearize import STATIC_ADVICE, linearize
 from .scripts import build_model, builder_parameters, load_model, script_line
 
 #: the exit codes, also in ``exumodal --help``
@@ -44,6 +44,7 @@ EXIT_CODES = {
 _RRD_MAGIC = (b"RRF2", b"RRF1", b"RRF0")
 #: advice in library warnings that names library arguments -> the command line's options for it
 _CLI_ADVICE = {
+    STATIC_ADVICE: "--at static linearizes about the static equilibrium under the loads",
     identify.ORDER_ADVICE: "identify from fewer coordinates (--channel), from a later start (--t-start), "
     "or damp the modes the step does not resolve (--spectral-radius below 1, or a smaller --step)",
 }

@@ -30,6 +30,9 @@ def relative_uncertainty(M, D, K, errors):
     return float(max((error / scale if scale > 0 else 0.0 for error, scale in zip(errors, scales)), default=0.0))
 
 
+#: how a NonEquilibriumWarning at rest ends: the advice in linearize's terms (the command line says it in its own)
+STATIC_ADVICE = "at='static' linearizes about the static equilibrium under the loads"
+
 __all__ = ["CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
 
 
@@ -153,10 +156,12 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         )
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
     if not equilibrium:
+        at_rest = residuals[1] <= EQUILIBRIUM_TOLERANCE
         warnings.warn(
             f"linearize: the operating point is not an equilibrium (unbalanced force {residuals[0]:.1e} and velocity "
             f"forces {residuals[1]:.1e} of the force scale ||K|| L, equilibrium below {EQUILIBRIUM_TOLERANCE:g}): its "
-            f"frozen modes depend on the coordinates; they are those of the equations in {written_in}",
+            f"frozen modes depend on the coordinates; they are those of the equations in {written_in}"
+            + (f"; {STATIC_ADVICE}" if at_rest else ""),
             NonEquilibriumWarning,
             stacklevel=2,
         )
