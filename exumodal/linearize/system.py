@@ -1,9 +1,10 @@
 """The value object of a linearization: M, D, K with their coordinates and operating point."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
+import scipy.sparse
 
 from ..checks import nonnegative_number, real_number
 from ..errors import ParameterError
@@ -38,6 +39,25 @@ def frozen_array(owner, name, value, shape):
     return array
 
 
+def frozen_sparse(owner, name, value, shape):
+    """``value`` as a read-only ``scipy.sparse.csr_array`` of the given shape with finite entries, or raise naming ``name``."""
+    matrix = scipy.sparse.csr_array(value, dtype=float, copy=True)
+    if matrix.shape != shape:
+        raise ParameterError(f"{owner}: {name} must have shape {shape}, got {matrix.shape}")
+    matrix.sum_duplicates()
+    if not np.all(np.isfinite(matrix.data)):
+        entries = matrix.tocoo()
+        bad = ~np.isfinite(entries.data)
+        raise ParameterError(f"{owner}: {name} must be finite, got non-finite entries at {np.column_stack([entries.row[bad], entries.col[bad]]).tolist()}")
+    for buffer in (matrix.data, matrix.indices, matrix.indptr):
+        buffer.setflags(write=False)
+    return matrix
+
+
+def _frozen_dense(owner, name, value, shape):
+    return frozen_array(owner, name, value.toarray() if scipy.sparse.issparse(value) else value, shape)
+
+
 def _labels(owner, name, labels, count, default):
     labels = tuple(labels) if labels else default
     if len(labels) != count:
@@ -59,9 +79,14 @@ class LinearizedSystem:
     ``constraint_jacobian @ q = 0``; ``K`` then includes the stiffness of the
     constraint reaction forces at the operating point's multipliers.
 
+    M, D, K, ``constraint_jacobian`` and ``to_model`` are all dense (numpy
+    arrays) or all sparse (``scipy.sparse.csr_array``, :attr:`is_sparse`):
+    sparse if any of M, D, K is given sparse, as :func:`exumodal.linearize`
+    returns them for large models. Either kind is read-only.
+
     Parameters
     ----------
-    M, D, K : array_like
+    M, D, K : array_like or scipy.sparse matrix
         Mass, damping and stiffness matrices (n x n); need not be symmetric,
         ``M`` may be singular.
     labels : sequence of CoordinateLabel, optional
@@ -71,12 +96,12 @@ class LinearizedSystem:
         coordinate each); default zeros.
     time : float, optional
         The operating point's time [s].
-    constraint_jacobian : array_like, optional
+    constraint_jacobian : array_like or scipy.sparse matrix, optional
         Jacobian of the algebraic constraints (m x n); default none.
     multipliers : array_like, optional
         The Lagrange multipliers of the model's algebraic equations at the
         operating point (Exudyn's order); default none.
-    to_model : array_like, optional
+    to_model : array_like or scipy.sparse matrix, optional
         (n_model x n): a small motion ``q`` of these coordinates moves the
         model's coordinates by ``to_model @ q``; default the identity.
     model_labels : sequence of CoordinateLabel, optional
@@ -108,33 +133,58 @@ class LinearizedSystem:
 
     def __post_init__(self):
         owner = "LinearizedSystem"
-        M = np.asarray(self.M)
-        if M.ndim != 2 or M.shape[0] != M.shape[1]:
-            raise ParameterError(f"{owner}: M must be a square matrix, got shape {M.shape}")
-        n = M.shape[0]
+        sparse = any(scipy.sparse.issparse(getattr(self, name)) for name in ("M", "D", "K"))
+        shape = self.M.shape if scipy.sparse.issparse(self.M) else np.shape(self.M)
+        if len(shape) != 2 or shape[0] != shape[1]:
+            raise ParameterError(f"{owner}: M must be a square matrix, got shape {tuple(shape)}")
+        n = shape[0]
+        frozen = frozen_sparse if sparse else _frozen_dense
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen dataclass)
         for name in ("M", "D", "K"):
-            put(name, frozen_array(owner, name, getattr(self, name), (n, n)))
+            put(name, frozen(owner, name, getattr(self, name), (n, n)))
         put("labels", _labels(owner, "labels", self.labels, n, tuple(CoordinateLabel(None, i) for i in range(n))))
         if self.to_model is None:
-            put("to_model", frozen_array(owner, "to_model", np.eye(n), (n, n)))
+            put("to_model", frozen(owner, "to_model", scipy.sparse.eye_array(n) if sparse else np.eye(n), (n, n)))
             put("model_labels", _labels(owner, "model_labels", self.model_labels, n, self.labels))
         else:
-            rows = np.shape(self.to_model)[0] if np.ndim(self.to_model) == 2 else -1
-            put("to_model", frozen_array(owner, "to_model", self.to_model, (rows, n)))
+            rows = self.to_model.shape[0] if len(np.shape(self.to_model)) == 2 or scipy.sparse.issparse(self.to_model) else -1
+            put("to_model", frozen(owner, "to_model", self.to_model, (rows, n)))
             put("model_labels", _labels(owner, "model_labels", self.model_labels, rows, ()))
         n_model = len(self.model_labels)
         for name in ("coordinates", "velocities", "accelerations"):
             value = getattr(self, name)
             put(name, frozen_array(owner, name, np.zeros(n_model) if value is None else value, (n_model,)))
         put("time", real_number(owner, "time", self.time))
-        jacobian = np.zeros((0, n)) if self.constraint_jacobian is None else np.asarray(self.constraint_jacobian, dtype=float)
-        m = jacobian.shape[0] if jacobian.ndim == 2 else 1
-        put("constraint_jacobian", frozen_array(owner, "constraint_jacobian", jacobian, (m, n)))
+        jacobian = self.constraint_jacobian
+        if jacobian is None:
+            jacobian = scipy.sparse.csr_array((0, n)) if sparse else np.zeros((0, n))
+        elif not scipy.sparse.issparse(jacobian):
+            jacobian = np.asarray(jacobian, dtype=float)
+        m = jacobian.shape[0] if len(jacobian.shape) == 2 else 1
+        put("constraint_jacobian", frozen(owner, "constraint_jacobian", jacobian, (m, n)))
         value = np.zeros(m) if self.multipliers is None else np.asarray(self.multipliers, dtype=float)
         put("multipliers", frozen_array(owner, "multipliers", value, (value.size,)))
         put("is_equilibrium", bool(self.is_equilibrium))
         put("uncertainty", nonnegative_number(owner, "uncertainty", self.uncertainty))
+
+    @property
+    def is_sparse(self):
+        """True if M, D, K, ``constraint_jacobian`` and ``to_model`` are ``scipy.sparse.csr_array``."""
+        return scipy.sparse.issparse(self.M)
+
+    def to_dense(self):
+        """This system with numpy arrays (for a small model: n x n of each is stored)."""
+        if not self.is_sparse:
+            return self
+        names = ("M", "D", "K", "constraint_jacobian", "to_model")
+        return replace(self, **{name: getattr(self, name).toarray() for name in names})
+
+    def to_sparse(self):
+        """This system with ``scipy.sparse.csr_array`` matrices."""
+        if self.is_sparse:
+            return self
+        names = ("M", "D", "K", "constraint_jacobian", "to_model")
+        return replace(self, **{name: scipy.sparse.csr_array(getattr(self, name)) for name in names})
 
     @property
     def size(self):
