@@ -9,8 +9,9 @@ the coordinates of its marker and those declared with
 are Exudyn objects, so they are in the Jacobian anyway.
 
 Modules: :mod:`.system` (the value object), :mod:`.assembly` (Exudyn
-plumbing), :mod:`.operating_point` (states, consistent accelerations,
-equilibria), :mod:`.rotations` and :mod:`.charts` (independent coordinates).
+plumbing), :mod:`.sparse` (sparse assembly from per-item quantities),
+:mod:`.operating_point` (states, consistent accelerations, equilibria),
+:mod:`.rotations` and :mod:`.charts` (independent coordinates: a dense route).
 """
 
 import warnings
@@ -20,12 +21,19 @@ import numpy as np
 from ..errors import NonEquilibriumWarning
 from .assembly import ExudynModel, assemble, coordinate_labels, global_index
 from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
-from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state
+from ..errors import ParameterError
+from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state
 from .system import CoordinateLabel, LinearizedSystem
+
+#: ``linearize(sparse=None)`` assembles sparse matrices above this many coordinates (where the model's
+#: coordinates are the linearization's): a dense solve of all modes of 500 coordinates takes seconds,
+#: and the dense matrices' cost grows as n^2 in memory and n^3 in time
+SPARSE_ABOVE = 500
+
 
 def relative_uncertainty(M, D, K, errors):
     """The error estimates (of D, K) relative to their matrices' scales (D's: max(||D||, sqrt(||M|| ||K||)))."""
-    norm_M, norm_D, norm_K = (np.linalg.norm(A) for A in (M, D, K))
+    norm_M, norm_D, norm_K = (matrix_norm(A) for A in (M, D, K))
     scales = (max(norm_D, np.sqrt(norm_M * norm_K)), norm_K)
     return float(max((error / scale if scale > 0 else 0.0 for error, scale in zip(errors, scales)), default=0.0))
 
@@ -33,10 +41,24 @@ def relative_uncertainty(M, D, K, errors):
 #: how a NonEquilibriumWarning at rest ends: the advice in linearize's terms (the command line says it in its own)
 STATIC_ADVICE = "at='static' linearizes about the static equilibrium under the loads"
 
-__all__ = ["CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
+__all__ = ["SPARSE_ABOVE", "CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
 
 
-def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None):
+def _sparse_route(mbs, sparse, independent):
+    """Whether to assemble sparse: ``sparse`` as asked (refused where the linearization needs independent
+    coordinates, a dense route), or by size for ``None``."""
+    rotations = has_rotation_nodes(mbs)
+    if sparse is None:
+        return mbs.systemData.ODE2Size() > SPARSE_ABOVE and independent is None and not rotations
+    if sparse and (independent is not None or rotations):
+        why = "independent= was given" if independent is not None else "the model has 3-D rigid-body rotation nodes, which are linearized as body-frame increments"
+        raise ParameterError(
+            f"linearize: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)"
+        )
+    return bool(sparse)
+
+
+def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None, sparse=None):
     """Linearize an Exudyn system about an operating point.
 
     Parameters
@@ -69,6 +91,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         load steps or Newton tolerances. Default: Exudyn's defaults with a
         Jacobian-only stabilizer; the solver is run again from its result
         while the unbalanced force is above round-off of the model's scale.
+        The sparse path runs it with Exudyn's sparse linear solver.
+    sparse : bool, optional
+        True: assemble M, D, K and the constraint Jacobian as
+        ``scipy.sparse.csr_array`` from Exudyn's per-item quantities (no
+        n x n dense array; see :mod:`exumodal.linearize.sparse`); False: from
+        Exudyn's dense system matrices. Default None: sparse above
+        :data:`SPARSE_ABOVE` (500) coordinates where the linearization is in
+        the model's coordinates (no 3-D rotation nodes, ``independent`` not
+        given, and with constraints at an equilibrium), dense otherwise.
 
     Returns
     -------
@@ -88,7 +119,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         coordinates, or has no static equilibrium for ``at="static"``.
     ParameterError
         If ``independent`` names coordinates that do not exist or do not
-        determine the others.
+        determine the others; if ``sparse=True`` where the linearization
+        needs independent coordinates.
 
     Warns
     -----
@@ -109,14 +141,30 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     every 3-D rotation as a body-frame increment (also at an equilibrium:
     Exudyn's Lie-group rotation-vector node needs it). The system's state is
     restored afterwards.
+
+    The sparse path differs from the dense one in two documented ways: a
+    load user function is differentiated by every coordinate and velocity
+    its value changes with (found by evaluating it), where Exudyn's dense
+    Jacobian sees only its marker's and the declared ones; and the force
+    scale of the equilibrium test uses the norms of the whole matrices, not
+    of their restriction to the constraints' null space.
     """
     assemble(mbs)
-    coordinates, velocities, time = requested_state(mbs, at, static_settings)
-    state = evaluate(mbs, coordinates, velocities, time, include_controllers)
+    use_sparse = _sparse_route(mbs, sparse, independent)
+    coordinates, velocities, time = requested_state(mbs, at, static_settings, use_sparse)
+    state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse)
     labels = coordinate_labels(mbs)
     charts = NodeCharts(mbs, coordinates, velocities)
     residuals = equilibrium_residuals(state, charts.length)
     equilibrium = is_equilibrium(residuals)
+    if use_sparse and state.G.shape[0] and not equilibrium:
+        if sparse:
+            raise ParameterError(
+                "linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a constrained "
+                "model is linearized in independent coordinates, a dense route: linearize at an equilibrium (at='static') "
+                "or with sparse=False"
+            )
+        state = evaluate(mbs, coordinates, velocities, time, include_controllers)
     common = dict(
         coordinates=coordinates,
         velocities=velocities,

@@ -52,9 +52,15 @@ def global_index(mbs, node, coordinate):
     return int(mbs.systemData.GetNodeLTGODE2(node)[coordinate])
 
 
-def quiet_settings(start_time=0.0):
-    """Exudyn settings for solvers used only to evaluate the system: no output, no files, no sensors."""
+def quiet_settings(start_time=0.0, sparse=False):
+    """Exudyn settings for solvers used only to evaluate the system: no output, no files, no sensors.
+
+    ``sparse``: Exudyn's sparse linear solver, whose solvers allocate no n x n dense matrix (the
+    dense one's dynamic solver took 9.6 GB at n = 20 000).
+    """
     settings = exu.SimulationSettings()
+    if sparse:
+        settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     settings.staticSolver.verboseMode = 0
     settings.timeIntegration.verboseMode = 0
     settings.timeIntegration.startTime = start_time
@@ -112,9 +118,9 @@ class ExudynModel:
     that the evaluations (forces, mass matrix, Jacobians, constraints) refer to.
     """
 
-    def __init__(self, mbs, numerical_step=None):
+    def __init__(self, mbs, numerical_step=None, sparse=False):
         self.mbs = mbs
-        self._settings = quiet_settings()
+        self._settings = quiet_settings(sparse=sparse)
         if numerical_step is not None:
             self._settings.staticSolver.newton.numericalDifferentiation.relativeEpsilon = numerical_step
         self._solver = exu.MainSolverStatic()
@@ -156,9 +162,17 @@ class ExudynModel:
         """Change only the current coordinates."""
         self.mbs.systemData.SetODE2Coordinates(np.asarray(coordinates, dtype=float), CURRENT)
 
+    def set_velocities(self, velocities):
+        """Change only the current velocities."""
+        self.mbs.systemData.SetODE2Coordinates_t(np.asarray(velocities, dtype=float), CURRENT)
+
     def coordinates(self):
         """The current coordinates."""
         return np.array(self.mbs.systemData.GetODE2Coordinates(CURRENT))
+
+    def velocities(self):
+        """The current velocities."""
+        return np.array(self.mbs.systemData.GetODE2Coordinates_t(CURRENT))
 
     def mass_matrix(self):
         """M(q) at the current configuration (dense)."""
@@ -254,10 +268,15 @@ def controller_matrices(mbs):
     return K, D
 
 
-def constraint_objects(mbs):
-    """The objects with reaction forces (constraints); refuses velocity-level (non-holonomic) ones."""
+def constraint_objects(mbs, offers=None):
+    """The objects with reaction forces (constraints); refuses velocity-level (non-holonomic) ones.
+
+    ``offers``: per object, what ``mbs.ComputeItem`` offers for it, where known already.
+    """
     reaction = exu.ComputeItemType.ReactionForces
-    constraints = [i for i in range(mbs.systemData.NumberOfObjects()) if reaction in mbs.ComputeItem(exu.ObjectIndex(i))]
+    if offers is None:
+        offers = [mbs.ComputeItem(exu.ObjectIndex(i)) for i in range(mbs.systemData.NumberOfObjects())]
+    constraints = [i for i, offered in enumerate(offers) if reaction in offered]
     for item in constraints:
         if mbs.GetObject(item).get("velocityLevel", False):
             raise ModelError(f"linearize: constraint object {item} is at velocity level (non-holonomic), which is not supported")
@@ -324,12 +343,12 @@ def inertia_stiffness(model, coordinates, accelerations):
     return central_differences(model, coordinates, range(n), lambda: model.mass_matrix() @ accelerations)
 
 
-def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_loads, loads):
+def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_loads, loads, sparse=False):
     """How much of the user-function loads' state dependence Exudyn's Jacobian misses.
 
     Compares the central difference of the loads' forces along a fixed
     direction of the state with what their Jacobians ``K_loads``, ``D_loads``
-    (Exudyn's, with minus without those loads) predict. Returns the relative
+    (Exudyn's, with minus without those loads; dense or sparse) predict. Returns the relative
     mismatch: 0 when Exudyn sees all of it, 1 when it sees none.
     """
     rng = np.random.default_rng(20261213)
@@ -345,7 +364,7 @@ def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_load
             values.append(model.forces())
         return (values[0] - values[1]) / (2.0 * step)
 
-    with ExudynModel(mbs) as model:
+    with ExudynModel(mbs, sparse=sparse) as model:
         total = change(model)
         forces = np.abs(model.forces()).max(initial=0.0)
         with without_load_user_functions(mbs, loads):

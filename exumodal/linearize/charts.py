@@ -225,11 +225,13 @@ def _length_scale(mbs, positions):
     return size if size > 0 else 1.0
 
 
-def curvature(model, charts, q, q_t):
+def curvature(model, charts, q, q_t, constraint_jacobian=None):
     """gamma = (d/dt C_q) q': the constraints' acceleration term along the motion (central differences of C_q).
 
-    The model's current coordinates are left at q.
+    ``constraint_jacobian``: a function giving C_q at the current configuration (dense or sparse);
+    default the model's dense one. The model's current coordinates are left at q.
     """
+    constraint_jacobian = model.constraint_jacobian if constraint_jacobian is None else constraint_jacobian
     rate = charts.position_rate(q, q_t)
     size = np.abs(rate).max(initial=0.0)
     if size == 0 or not model.n_constraints:
@@ -238,7 +240,7 @@ def curvature(model, charts, q, q_t):
 
     def jacobian_times_velocity(s):
         model.set_coordinates(q + s[0] * rate)
-        return model.constraint_jacobian() @ q_t
+        return constraint_jacobian() @ q_t
 
     value = _derivative(jacobian_times_velocity, 1, [step])[:, 0]
     model.set_coordinates(q)

@@ -6,6 +6,8 @@ from typing import NamedTuple
 import numpy as np
 import exudyn as exu
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 
 from ..checks import real_number
 from ..errors import ClosedLoopWarning, InputTypeError, ModelError, ParameterError
@@ -26,6 +28,7 @@ from .assembly import (
     without_load_user_functions,
 )
 from .charts import NodeCharts, curvature
+from .sparse import DIFFERENCE_ACCURACY, SparseAssembly
 from .system import frozen_array
 
 # relative size (of the force scale ||K|| L) of unbalanced forces and velocity terms that count as balanced
@@ -44,6 +47,7 @@ class State(NamedTuple):
     ``K`` is -df/dq plus, where the accelerations are not negligible, d(M a)/dq;
     ``K_constraints`` the stiffness of the preloaded constraints (d(C_q^T lambda)/dq);
     ``errors`` estimates of the errors (2-norms) that numerical derivatives left in D and K.
+    The matrices are numpy arrays, or ``scipy.sparse`` ones from :func:`evaluate` with ``sparse=True``.
     """
 
     coordinates: np.ndarray
@@ -60,7 +64,7 @@ class State(NamedTuple):
     errors: tuple
 
 
-def requested_state(mbs, at, static_settings=None):
+def requested_state(mbs, at, static_settings=None, sparse=False):
     """(coordinates, velocities, time) of ``at``: "initial", "static" or (coordinates, velocities[, time])."""
     state = mbs.systemData
     n = state.ODE2Size()
@@ -68,7 +72,7 @@ def requested_state(mbs, at, static_settings=None):
         if at == "initial":
             return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0
         if at == "static":
-            coordinates, time = static_equilibrium(mbs, static_settings)
+            coordinates, time = static_equilibrium(mbs, static_settings, sparse)
             return coordinates, np.zeros(n), time
         raise ParameterError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}")
     try:
@@ -83,9 +87,9 @@ def requested_state(mbs, at, static_settings=None):
     )
 
 
-def _exudyn_accelerations(mbs, time):
+def _exudyn_accelerations(mbs, time, sparse=False):
     """Accelerations and multipliers consistent with the initial state, by Exudyn's dynamic solver."""
-    settings = quiet_settings(start_time=time)
+    settings = quiet_settings(start_time=time, sparse=sparse)
     solver = exu.MainSolverImplicitSecondOrder()
     solver.InitializeSolver(mbs, settings)  # solves [M C^T; C 0][a; lambda] = [f; g] at the initial state
     try:
@@ -94,15 +98,31 @@ def _exudyn_accelerations(mbs, time):
         solver.FinalizeSolver(mbs, settings)
 
 
-def _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers):
+def matrix_norm(A):
+    """The Frobenius norm of a dense or sparse matrix."""
+    return float(scipy.sparse.linalg.norm(A)) if scipy.sparse.issparse(A) else float(np.linalg.norm(A))
+
+
+def _least_squares(system, rhs):
+    """A least-squares solution of a dense or sparse linear system (the exact one where the sparse system is regular)."""
+    if not scipy.sparse.issparse(system):
+        return scipy.linalg.lstsq(system, rhs)[0]
+    try:
+        return scipy.sparse.linalg.splu(scipy.sparse.csc_array(system)).solve(rhs)
+    except RuntimeError:  # SuperLU: "Factor is exactly singular"
+        return scipy.sparse.linalg.lsqr(system, rhs, atol=1e-15, btol=1e-15, iter_lim=10 * system.shape[0])[0]
+
+
+def _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers, constraint_jacobian=None):
     """Exudyn's accelerations and multipliers where they solve [M C^T; C 0][a; lambda] = [f; -gamma], else that system's
     least-squares solution.
 
     Exudyn returns zeros for a singular M, and its initial accelerations leave out
     part of gamma = (d/dt C_q) q' at some joints (a revolute joint in 2-D at speed:
-    2e-4 in the accelerations' Jacobian).
+    2e-4 in the accelerations' Jacobian). M, G dense or sparse (then ``constraint_jacobian``
+    gives the sparse G at the current configuration).
     """
-    gamma = curvature(model, charts, model.coordinates(), charts.v0)
+    gamma = curvature(model, charts, model.coordinates(), charts.v0, constraint_jacobian)
     residuals = (M @ accelerations + G.T @ multipliers - forces, G @ accelerations + gamma)
     scales = (
         np.linalg.norm(forces) + np.linalg.norm(M @ accelerations) + np.linalg.norm(G.T @ multipliers),
@@ -111,27 +131,47 @@ def _consistent_accelerations(model, charts, M, G, forces, accelerations, multip
     if all(np.linalg.norm(r) <= 1e-9 * max(scale, np.finfo(float).tiny) for r, scale in zip(residuals, scales)):
         return accelerations, multipliers
     n, m = M.shape[0], G.shape[0]
-    system = np.block([[M, G.T], [G, np.zeros((m, m))]])
-    solution = scipy.linalg.lstsq(system, np.concatenate([forces, -gamma]))[0]
+    if scipy.sparse.issparse(M):
+        system = scipy.sparse.block_array([[M, G.T], [G, None]], format="csc")
+    else:
+        system = np.block([[M, G.T], [G, np.zeros((m, m))]])
+    solution = _least_squares(system, np.concatenate([forces, -gamma]))
     return solution[:n], solution[n:]
 
 
 def _negligible(accelerations, M, K, length):
     """True if the accelerations are round-off of the model's scale omega^2 L (omega^2 = ||K|| / ||M||)."""
-    norm_M = np.linalg.norm(M)
-    scale = np.linalg.norm(K) / norm_M * length if norm_M > 0 else 0.0
+    norm_M = matrix_norm(M)
+    scale = matrix_norm(K) / norm_M * length if norm_M > 0 else 0.0
     return np.abs(accelerations).max(initial=0.0) <= 1e3 * _EPS * scale
 
 
-def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check_loads=True):
+def _warn_unseen(mbs, loads, unseen, stacklevel):
+    """Warn if the load user functions' forces change with the state by more than their Jacobian says."""
+    if unseen > _UNSEEN:
+        names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
+        warnings.warn(
+            f"linearize: the forces of load user function(s) {names} change with the state by "
+            f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
+            "out of the closed loop. Declare the coordinates a load reads after Assemble with "
+            "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
+            ClosedLoopWarning,
+            stacklevel=stacklevel,
+        )
+
+
+def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check_loads=True, sparse=False):
     """The system's matrices, forces and consistent accelerations at one state (see :class:`State`).
 
     ``include_controllers=False`` leaves out exumodal's controllers and the
     state dependence of every load user function (the mechanics only); the
     accelerations are those of the whole system either way. ``check_loads``:
     warn (:class:`ClosedLoopWarning`) where a load user function's state
-    dependence is not in Exudyn's Jacobian.
+    dependence is not in Exudyn's Jacobian. ``sparse``: assemble sparse
+    matrices from Exudyn's per-item quantities (:mod:`.sparse`).
     """
+    if sparse:
+        return _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads)
     with initial_state(mbs, coordinates, velocities):
         accelerations, multipliers = _exudyn_accelerations(mbs, time)
     K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
@@ -140,16 +180,7 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
         with without_load_user_functions(mbs, loads):
             K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
         unseen = include_controllers and check_loads and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
-        if unseen > _UNSEEN:
-            names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
-            warnings.warn(
-                f"linearize: the forces of load user function(s) {names} change with the state by "
-                f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
-                "out of the closed loop. Declare the coordinates a load reads after Assemble with "
-                "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
-                ClosedLoopWarning,
-                stacklevel=3,
-            )
+        _warn_unseen(mbs, loads, unseen, stacklevel=4)
         if not include_controllers:
             K, D, (error_K, error_D) = K_passive, D_passive, passive_errors
     if not include_controllers:
@@ -169,18 +200,65 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K))
 
 
+def _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads):
+    """:func:`evaluate` with sparse matrices from Exudyn's per-item quantities (:class:`.sparse.SparseAssembly`).
+
+    A load user function is differentiated by the coordinates and velocities
+    its value changes with (found by evaluating it), declared or not; the
+    check of :func:`evaluate` then confirms that its forces change as the
+    Jacobian says.
+    """
+    with initial_state(mbs, coordinates, velocities):
+        accelerations, multipliers = _exudyn_accelerations(mbs, time, sparse=True)
+    charts = NodeCharts(mbs, coordinates, velocities)
+    with ExudynModel(mbs, sparse=True) as model:
+        model.set_state(coordinates, velocities, time)
+        assembly = SparseAssembly(model, include_controllers)
+        K, D, K_user, D_user, (error_K, error_D) = assembly.stiffness_and_damping()
+        M, G, forces = assembly.mass_matrix(), assembly.constraint_jacobian(), model.forces()
+        accelerations, multipliers = _consistent_accelerations(
+            model, charts, M, G, forces, accelerations, multipliers, assembly.constraint_jacobian
+        )
+        K_constraints = assembly.constraint_stiffness(multipliers) if G.shape[0] else scipy.sparse.csr_array(K.shape)
+        error_K += DIFFERENCE_ACCURACY * matrix_norm(K_constraints)
+        if not _negligible(accelerations, M, K + K_constraints, charts.length):
+            inertia = assembly.inertia_stiffness(accelerations)
+            K = K + inertia
+            error_K += DIFFERENCE_ACCURACY * matrix_norm(inertia)
+    loads = user_function_loads(mbs)
+    if loads and include_controllers and check_loads:
+        unseen = load_user_function_check(mbs, coordinates, velocities, time, K_user, D_user, loads, sparse=True)
+        _warn_unseen(mbs, loads, unseen, stacklevel=5)
+    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K))
+
+
+def _free_part(G, vector):
+    """||N^T vector|| for an orthonormal basis N of the null space of G: the part of ``vector`` the constraints cannot carry."""
+    if not G.shape[0]:
+        return float(np.linalg.norm(vector))
+    if not scipy.sparse.issparse(G):
+        return float(np.linalg.norm(scipy.linalg.null_space(G).T @ vector))
+    carried = scipy.sparse.linalg.lsqr(G.T, vector, atol=1e-15, btol=1e-15, iter_lim=10 * G.shape[0])[0]
+    return float(np.linalg.norm(vector - G.T @ carried))
+
+
 def equilibrium_residuals(state, length):
     """(unbalanced force, velocity term) relative to the force scale ||K|| L of the motions the constraints allow.
 
     The unbalanced force is the part of f that the constraints cannot carry;
     the velocity term ||v|| max(||D||, sqrt(||M|| ||K||)) measures the forces
-    the velocities make. Both are zero at an equilibrium.
+    the velocities make. Both are zero at an equilibrium. Norms of M, D, K are
+    those in the null space of the constraints; of sparse matrices, the whole
+    matrices' (an upper bound).
     """
-    basis = scipy.linalg.null_space(state.G) if state.G.shape[0] else np.eye(len(state.coordinates))
-    M, D, K = (basis.T @ A @ basis for A in (state.M, state.D, state.K + state.K_constraints))
-    norms = [np.linalg.norm(A) if A.size else 0.0 for A in (M, D, K)]
+    matrices = (state.M, state.D, state.K + state.K_constraints)
+    if scipy.sparse.issparse(state.M):
+        norms = [matrix_norm(A) for A in matrices]
+    else:
+        basis = scipy.linalg.null_space(state.G) if state.G.shape[0] else np.eye(len(state.coordinates))
+        norms = [np.linalg.norm(A) if A.size else 0.0 for A in (basis.T @ A @ basis for A in matrices)]
     scale = norms[2] * length
-    unbalanced = np.linalg.norm(basis.T @ state.forces)
+    unbalanced = _free_part(state.G, state.forces)
     velocity_term = np.linalg.norm(state.velocities) * max(norms[1], np.sqrt(norms[0] * norms[2]))
     if scale == 0:
         return (0.0 if unbalanced == 0 else np.inf), (0.0 if velocity_term == 0 else np.inf)
@@ -192,7 +270,7 @@ def is_equilibrium(residuals):
     return max(residuals) <= EQUILIBRIUM_TOLERANCE
 
 
-def static_equilibrium(mbs, settings=None):
+def static_equilibrium(mbs, settings=None, sparse=False):
     """Coordinates of the static equilibrium under the model's loads, by Exudyn's static solver.
 
     Returns the coordinates and the time they are an equilibrium at: the end
@@ -212,13 +290,15 @@ def static_equilibrium(mbs, settings=None):
     elif isinstance(settings, exu.SimulationSettings):
         settings = copy_settings(settings)
         settings.solution.file.write = False
+        if sparse:
+            settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     else:
         raise InputTypeError(f"linearize: static_settings must be an exudyn.SimulationSettings, got {type(settings).__name__}")
     time = settings.staticSolver.loadStepStart + settings.staticSolver.loadStepDuration
     n = mbs.systemData.ODE2Size()
     coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
     length = NodeCharts(mbs, coordinates, np.zeros(n)).length
-    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False), length)
+    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse), length)
     if is_equilibrium(residuals):
         return coordinates, time
     for _ in range(2):
@@ -234,7 +314,7 @@ def static_equilibrium(mbs, settings=None):
                     "pass static_settings= (e.g. load steps, staticSolver.newton tolerances)"
                 )
             coordinates = np.array(mbs.systemData.GetODE2Coordinates(CURRENT))
-        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False), length)
+        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse), length)
         if is_equilibrium(residuals):
             return coordinates, time
     raise ModelError(
