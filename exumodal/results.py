@@ -1,6 +1,7 @@
 """The result of a damped modal analysis: eigenvalues, frequencies, damping ratios, shapes."""
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,6 +34,31 @@ class Frequencies:
 
     def __len__(self):
         return len(self.eigenvalues)
+
+
+class Band(NamedTuple):
+    """Where a sparse solve found every eigenvalue: the disk |lambda - center| < radius of the complex plane.
+
+    Attributes
+    ----------
+    center : complex
+        The shift sigma [1/s].
+    radius : float
+        Every eigenvalue with |lambda - center| < radius [1/s] was found.
+    count : int
+        The eigenvalues found there (each of a conjugate pair, with multiplicity).
+    check : str
+        How completeness was checked.
+    """
+
+    center: complex
+    radius: float
+    count: int
+    check: str
+
+    def __str__(self):
+        center = f"{self.center.real:.6g}" if self.center.imag == 0 else f"{self.center:.6g}"
+        return f"all {self.count} eigenvalues with |lambda - {center}| < {self.radius:.6g} 1/s found ({self.check})"
 
 
 @dataclass(frozen=True)
@@ -78,6 +104,10 @@ class ModalResult(Frequencies):
     is_equilibrium : bool
         Whether the operating point was an equilibrium; if not, the (frozen)
         modes depend on the coordinates of the linearization.
+    band : Band or None
+        For a sparse solve (some eigenvalues only), the disk of the complex
+        plane in which every eigenvalue was found and how that was checked;
+        None where all eigenvalues were computed (the dense solver).
     """
 
     eigenvalues: np.ndarray
@@ -88,6 +118,7 @@ class ModalResult(Frequencies):
     condition_numbers: np.ndarray = None
     error_bounds: np.ndarray = None
     is_equilibrium: bool = True
+    band: Band = None
 
     def __post_init__(self):
         for name in ("condition_numbers", "error_bounds"):
@@ -135,6 +166,8 @@ class ModalResult(Frequencies):
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
                 f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"
             )
+        if self.band is not None:
+            rows.append(str(self.band))
         if not self.is_equilibrium:
             rows.append("operating point NOT an equilibrium: frozen modes, which depend on the coordinates (see linearize)")
         rows.append("stable" if self.is_stable else "UNSTABLE: at least one mode grows (Re lambda > 0)")

@@ -1,0 +1,363 @@
+"""The sparse solver: the modes nearest a shift, by shift-invert Arnoldi on the first companion form.
+
+With A = [[0, I], [-K, -D]], B = [[I, 0], [0, M]] the quadratic eigenproblem
+is A z = lambda B z, z = [x; lambda x], and the shift-invert operator
+T = (A - sigma B)^-1 B needs one sparse LU of the n x n matrix
+P(sigma) = sigma^2 M + sigma D + K only:
+
+    T [u; w] = [x; u + sigma x],   x = -P(sigma)^-1 (M w + (D + sigma M) u),
+
+whose eigenvalues nu = 1 / (lambda - sigma) are largest for the eigenvalues
+nearest sigma (ARPACK's implicitly restarted Arnoldi, ``scipy.sparse.linalg.eigs``).
+M may be singular (its infinite eigenvalues are nu = 0, never found) and
+M, D, K need not be symmetric. The second block is scaled by
+gamma = sqrt(||K|| / ||M||), as the dense solver scales its problem.
+
+Constraints G q = 0 enter in the bordered form: the pencil
+[[M, 0], [0, 0]], [[D, 0], [0, 0]], [[K, s G^T], [s G, 0]] on [x; mu] has the
+constrained problem's finite eigenvalues and infinite ones for the rest; G is
+scaled by s = ||K||_1 / ||G||_1 (without it an Exudyn flexible arm with
+||K|| = 3.4e9, ||G|| = 1 was off by 1e-3). Each mode's G x is checked.
+
+A missed mode cannot pass silently: ARPACK finds the eigenvalues of largest
+|nu|, i.e. inside a disk |lambda - sigma| < R; a second Arnoldi run on T with
+the found invariant subspace deflated, (I - Q Q^H) T (I - Q Q^H), must find
+its dominant eigenvalue outside that disk. One that lies inside (an
+eigenvalue ARPACK missed, a second copy of a repeated one) is added to the
+found ones and the check is repeated; the result's ``band`` says what was
+verified. Left eigenvectors, for the condition numbers and error bounds of
+the dense solver, come from the same Arnoldi on the transposed problem
+(the same LU, transposed solves).
+"""
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse
+import scipy.sparse.linalg
+
+from ..errors import ModelError
+from ..results import Band
+from .factorization import factorize
+from .pencil import Pencil, norm_2
+
+# |nu| below this fraction of the largest is an infinite eigenvalue (nu = 0 in exact arithmetic)
+_INFINITE = 1e3 * np.finfo(float).eps
+# a shift of -this * gamma where P(0) is singular (rigid modes): P(sigma)'s condition stays below ~1e12
+_SHIFT = 1e-6
+# P(0) with a 1-norm condition estimate above this is singular to working precision
+_SINGULAR = 1e-2 / np.finfo(float).eps
+#: below this many coordinates solve_modes solves a sparse system dense (ARPACK needs k < 2n - 1)
+SMALL = 40
+_SEED = 20261213
+# a deflated eigenvalue this close (relative) to the band's edge, or inside it, is missing from the band
+_EDGE = 1e-8
+# ARPACK's relative residual of the Ritz pairs (0, machine precision, took 45 000 operator applications
+# on a beam with Kelvin-Voigt damping, whose overdamped eigenvalues cluster at -EI/d)
+_TOLERANCE = 1e-13
+_RESTARTS = 1000
+# the deflated check run converges its eigenvalues to this (relative): enough to tell inside the band from outside
+_CHECK_TOLERANCE = 1e-8
+# |Im lambda| below this (relative) counts as a real eigenvalue while counting the modes found
+_REAL = 1e-8
+# a right and a left eigenvalue of the same mode agree to this (relative) before they are refined together
+_MATCH = 1e-3
+# steps of residual inverse iteration (Neumaier 1985) refining each right and left eigenvector with the LU of P(sigma)
+_REFINEMENTS = 2
+
+
+class BorderedPencil:
+    """M, D, K of a linearized system with its constraints bordered: n + m unknowns [x; mu]."""
+
+    def __init__(self, lin):
+        M, D, K = (scipy.sparse.csr_array(A) for A in (lin.M, lin.D, lin.K))
+        G = scipy.sparse.csr_array(lin.constraint_jacobian)
+        self.n, self.m = lin.size, G.shape[0]
+        self.bordered = self.m > 0
+        if self.bordered:
+            norm_G = scipy.sparse.linalg.norm(G, 1)
+            self.scale = scipy.sparse.linalg.norm(K, 1) / norm_G if norm_G > 0 else 1.0
+            zero = scipy.sparse.csr_array((self.m, self.m))
+            M = scipy.sparse.block_array([[M, None], [None, zero]], format="csr")
+            D = scipy.sparse.block_array([[D, None], [None, zero]], format="csr")
+            K = scipy.sparse.block_array([[K, self.scale * G.T], [self.scale * G, zero]], format="csr")
+        self.G = G
+        self.pencil = Pencil(M, D, K)
+        self.size = self.n + self.m
+
+    def at(self, sigma):
+        """P(sigma) = sigma^2 M + sigma D + K."""
+        pencil = self.pencil
+        return sigma**2 * pencil.M + sigma * pencil.D + pencil.K
+
+
+class ShiftInvert:
+    """T = (A - sigma B)^-1 B of the companion form (or of the transposed problem), on z = [u; w / gamma]."""
+
+    def __init__(self, bordered, sigma, gamma, factor, transpose=False):
+        pencil = bordered.pencil
+        M, D = (pencil.M.T.tocsr(), pencil.D.T.tocsr()) if transpose else (pencil.M, pencil.D)
+        self.M, self.D_shifted = M, D + sigma * M
+        self.sigma, self.gamma, self.factor, self.transpose = sigma, gamma, factor, transpose
+        self.N = bordered.size
+        self.dtype = np.result_type(factor.dtype, np.asarray(sigma).dtype)
+        self.applications = 0
+
+    def __call__(self, z):
+        z = np.asarray(z).reshape(-1)
+        u, w = z[: self.N], self.gamma * z[self.N :]
+        x = -self.factor.solve(self.M @ w + self.D_shifted @ u, transpose=self.transpose)
+        self.applications += 1
+        return np.concatenate([x, (u + self.sigma * x) / self.gamma])
+
+    def operator(self, dtype=None):
+        size = 2 * self.N
+        return scipy.sparse.linalg.LinearOperator((size, size), matvec=self, dtype=dtype or self.dtype)
+
+
+def _eigs(operator, k, rng, tol=None):
+    """The k eigenvalues of largest magnitude of an operator with their eigenvectors (ARPACK, to ``tol``).
+
+    Where ARPACK stops before all k converged, the converged ones.
+    """
+    size = operator.shape[0]
+    k = min(k, size - 2)
+    v0 = rng.standard_normal(size)
+    if np.issubdtype(operator.dtype, np.complexfloating):
+        v0 = v0 + 1j * rng.standard_normal(size)
+    ncv = min(size, max(2 * k + 1, k + 20))
+    try:
+        return scipy.sparse.linalg.eigs(operator, k=k, which="LM", ncv=ncv, tol=_TOLERANCE if tol is None else tol, v0=v0, maxiter=_RESTARTS)
+    except scipy.sparse.linalg.ArpackNoConvergence as stopped:
+        return stopped.eigenvalues, stopped.eigenvectors
+
+
+def _complete(T, values, vectors, rng):
+    """The eigenpairs of T of largest |nu| with those a deflated Arnoldi run finds at or above the smallest |nu| found.
+
+    Each round deflates the found invariant subspace, (I - Q Q^H) T (I - Q Q^H), and adds the
+    eigenvectors of T behind what the deflated run finds inside the band (their accuracy is the
+    check run's, which their backward errors show). Also returns the largest |nu| the last
+    deflated run found (outside the band), or None if that run converged to nothing.
+    """
+    size = 2 * T.N
+    while True:
+        Q, _ = np.linalg.qr(vectors)
+        H = Q.conj().T @ np.column_stack([T(q) for q in Q.T])
+        room = size - 2 - Q.shape[1]
+        if room <= 0:
+            outside = 0.0
+            break
+
+        def deflated(v, Q=Q):
+            v = v - Q @ (Q.conj().T @ v)
+            t = T(v)
+            return t - Q @ (Q.conj().T @ t)
+
+        operator = scipy.sparse.linalg.LinearOperator((size, size), matvec=deflated, dtype=complex)
+        extra_values, extra_vectors = _eigs(operator, min(2, room), rng, tol=_CHECK_TOLERANCE)
+        outside = float(np.abs(extra_values).max()) if len(extra_values) else None
+        inside = np.abs(extra_values) >= (1.0 - _EDGE) * np.abs(values).min()
+        if not inside.any():
+            break
+        added = []
+        for nu, z in zip(extra_values[inside], extra_vectors[:, inside].T):
+            # z is an eigenvector of the deflated operator: T's is z + Q c with (nu I - H) c = Q^H T z
+            c = np.linalg.lstsq(nu * np.eye(len(H)) - H, Q.conj().T @ T(z), rcond=None)[0]
+            added.append(z + Q @ c)
+        values = np.concatenate([values, extra_values[inside]])
+        vectors = np.column_stack([vectors] + added)
+    return values, vectors, outside
+
+
+def _found(T, k, rng):
+    """The k eigenpairs of T of largest |nu| (the finite ones), completed by :func:`_complete`; whether none was infinite."""
+    values, vectors = _eigs(T.operator(), k, rng)
+    finite = np.abs(values) > _INFINITE * np.abs(values).max()
+    values, vectors, outside = _complete(T, values[finite], vectors[:, finite], rng)
+    return values, vectors, outside, bool(finite.all())
+
+
+def _modes_inside(eigenvalues, sigma, radius, which):
+    """How many modes (one per conjugate pair, every real eigenvalue) lie where the band is complete for ``which``."""
+    upper = eigenvalues.imag > _REAL * np.abs(eigenvalues)
+    real = np.abs(eigenvalues.imag) <= _REAL * np.abs(eigenvalues)
+    if which == "smallest":
+        inside = np.abs(eigenvalues) < radius - abs(sigma)
+    else:
+        inside = np.abs(eigenvalues - sigma) < radius
+    return int(np.count_nonzero(inside & (upper | real)))
+
+
+def _left_vectors(T, values, rng, limit):
+    """Left eigenvectors y (y^H P(lambda) = 0) of the right problem's eigenvalues ``nu``, from the transposed problem.
+
+    The transposed problem has the same eigenvalues: its Arnoldi run (asked for some more) is completed
+    like the right one and each right eigenvalue paired with the nearest left one (an assignment); y is
+    the conjugate eigenvector. Returns the left vectors and which right eigenvalues found a partner
+    (one at the band's edge, in a cluster, may not).
+    """
+    margin = max(6, len(values) // 2)
+    for _ in range(2):
+        left_values, left_vectors, _, _ = _found(T, min(len(values) + margin, limit), rng)
+        rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
+        matched = np.zeros(len(values), dtype=bool)
+        matched[rows] = np.abs(values[rows] - left_values[columns]) <= _MATCH * np.abs(values[rows])
+        if matched.all():
+            break
+        margin *= 2
+    left = np.zeros((T.N, len(values)), dtype=complex)
+    left[:, rows] = left_vectors[: T.N, columns].conj()
+    return left, matched
+
+
+def _choose_shift(bordered, gamma, factorization):
+    """sigma = 0 where P(0) is regular and well conditioned, else -1e-6 gamma (K singular: rigid modes); and its factor."""
+    P0 = bordered.at(0.0)
+    try:
+        factor = factorize(P0, factorization, bordered.bordered)
+        inverse = scipy.sparse.linalg.LinearOperator(
+            P0.shape, matvec=factor.solve, rmatvec=lambda b: factor.solve(b, transpose=True), dtype=float
+        )
+        condition = scipy.sparse.linalg.norm(P0, 1) * scipy.sparse.linalg.onenormest(inverse)
+        if np.isfinite(condition) and condition <= _SINGULAR:
+            return 0.0, factor
+    except ModelError:
+        pass
+    sigma = -_SHIFT * gamma
+    return sigma, factorize(bordered.at(sigma), factorization, bordered.bordered)
+
+
+def _shapes(bordered, T, values, vectors):
+    """The eigenvalues lambda = sigma + 1/nu and the top block x (or the bottom one over lambda, whichever is the better eigenvector)."""
+    N = bordered.size
+    lam = T.sigma + 1.0 / values
+    top = vectors[:N]
+    bottom = np.where(lam != 0, vectors[N:] * T.gamma / np.where(lam != 0, lam, 1.0), top)
+    pencil = bordered.pencil
+    use_bottom = pencil.backward_errors(lam, bottom) < pencil.backward_errors(lam, top)
+    return lam, np.where(use_bottom, bottom, top)
+
+
+def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
+    """Eigenvalues with right and left eigenvectors enough for the ``n_modes`` modes asked for, and the band they fill.
+
+    Returns
+    -------
+    pencil : Pencil
+        The (bordered) pencil the eigenvectors belong to.
+    selection : scipy.sparse matrix
+        Maps its eigenvectors [x; mu] to the linearization's coordinates x.
+    eigenvalues, right, left : numpy.ndarray
+    far : numpy.ndarray
+        Per eigenvalue a lower bound of its distance to the eigenvalues not computed.
+    band : Band
+    info : dict
+        The shift, the factorization used and its fill, operator applications.
+    """
+    bordered = BorderedPencil(lin)
+    _check_columns(bordered, lin.labels)
+    norm_M = scipy.sparse.linalg.norm(bordered.pencil.M)
+    norm_K = scipy.sparse.linalg.norm(bordered.pencil.K)
+    gamma = float(np.sqrt(norm_K / norm_M)) if norm_M > 0 and norm_K > 0 else 1.0
+    if sigma is None:
+        sigma, factor = _choose_shift(bordered, gamma, factorization)
+    else:
+        factor = factorize(bordered.at(sigma), factorization, bordered.bordered)
+    rng = np.random.default_rng(_SEED)
+    right_T = ShiftInvert(bordered, sigma, gamma, factor)
+    left_T = ShiftInvert(bordered, sigma, gamma, factor, transpose=True)
+    limit = 2 * bordered.size - 2
+    k = min(2 * n_modes + 6, limit)
+    while True:
+        values, vectors, outside, finite = _found(right_T, k, rng)
+        radius = 1.0 / np.abs(values).min()
+        if _modes_inside(sigma + 1.0 / values, sigma, radius, which) >= n_modes or k >= limit or not finite:
+            break
+        k = min(2 * k, limit)
+    left, matched = _left_vectors(left_T, values, rng, limit)
+    if not matched.all():
+        # the band shrinks to exclude what could not be judged (no left eigenvector)
+        radius = min(radius, float(np.abs(1.0 / values[~matched]).min()))
+        values, vectors, left = values[matched], vectors[:, matched], left[:, matched]
+    eigenvalues, right = _shapes(bordered, right_T, values, vectors)
+    eigenvalues, right, left = _refined(bordered, factor, sigma, eigenvalues, right, left)
+    far = radius - np.abs(eigenvalues - sigma)
+
+    band = Band(
+        center=complex(sigma),
+        radius=float(radius),
+        count=len(eigenvalues),
+        check=(
+            "not checked: the deflated Arnoldi run converged to nothing"
+            if outside is None
+            else f"a deflated Arnoldi run's dominant eigenvalue lies outside, |lambda - sigma| = {1.0 / outside if outside else np.inf:.6g}"
+        ),
+    )
+    selection = scipy.sparse.eye_array(lin.size, bordered.size, format="csr")
+    info = dict(
+        sigma=sigma,
+        factorization=factor.name,
+        ordering=factor.ordering,
+        fill=factor.fill,
+        applications=right_T.applications + left_T.applications,
+        constraint_residuals=_constraint_residuals(bordered, right),
+    )
+    return bordered.pencil, selection, eigenvalues, right, left, far, band, info
+
+
+def _rayleigh(pencil, lam, X, Y):
+    """The root nearest lam of the two-sided Rayleigh functional y^H P(mu) x = 0 per column: O(|dx| |dy|) accurate."""
+    a = np.sum(Y.conj() * (pencil.M @ X), axis=0)
+    b = np.sum(Y.conj() * (pencil.D @ X), axis=0)
+    c = np.sum(Y.conj() * (pencil.K @ X), axis=0)
+    refined = lam.copy()
+    for j in range(len(lam)):
+        roots = np.roots([a[j], b[j], c[j]]) if a[j] != 0 else (np.array([-c[j] / b[j]]) if b[j] != 0 else np.zeros(0))
+        if len(roots):
+            refined[j] = roots[np.argmin(np.abs(roots - lam[j]))]
+    return refined
+
+
+def _refined(bordered, factor, sigma, lam, X, Y):
+    """Eigenvalues and right and left eigenvectors improved by residual inverse iteration with P(sigma)'s LU.
+
+    x <- x - P(sigma)^-1 P(lambda) x and y <- y - P(sigma)^-H P(lambda)^H y (no new factorization), lambda
+    the two-sided Rayleigh functional's root. A step that does not lower a mode's backward error is not taken.
+    """
+    pencil = bordered.pencil
+    residual = lambda values, V: values**2 * (pencil.M @ V) + values * (pencil.D @ V) + pencil.K @ V  # noqa: E731
+    adjoint = lambda values, V: values.conj() ** 2 * (pencil.M.T @ V) + values.conj() * (pencil.D.T @ V) + pencil.K.T @ V  # noqa: E731
+    # P(sigma)^H y = b  <=>  P(sigma)^T conj(y) = conj(b)
+    solve_adjoint = lambda B: np.conj(factor.solve(np.conj(B), transpose=True))  # noqa: E731
+    lam = _rayleigh(pencil, lam, X, Y)
+    for _ in range(_REFINEMENTS):
+        X_new = X - factor.solve(residual(lam, X))
+        Y_new = Y - solve_adjoint(adjoint(lam, Y))
+        X_new, Y_new = X_new / np.linalg.norm(X_new, axis=0), Y_new / np.linalg.norm(Y_new, axis=0)
+        lam_new = _rayleigh(pencil, lam, X_new, Y_new)
+        better = pencil.backward_errors(lam_new, X_new) < pencil.backward_errors(lam, X)
+        X, Y, lam = np.where(better, X_new, X), np.where(better, Y_new, Y), np.where(better, lam_new, lam)
+    return lam, X, Y
+
+
+def _constraint_residuals(bordered, right):
+    """||G x|| / (||G|| ||x||) per eigenvector: how far each mode is from satisfying the constraints."""
+    if not bordered.bordered:
+        return np.zeros(right.shape[1])
+    x = right[: bordered.n]
+    scale = norm_2(bordered.G) * np.linalg.norm(x, axis=0)
+    residual = np.linalg.norm(bordered.G @ x, axis=0)
+    return np.divide(residual, scale, out=np.zeros_like(residual), where=scale > 0)
+
+
+def _check_columns(bordered, labels):
+    """Reject a coordinate that appears in no equation (a singular, ill-posed problem)."""
+    pencil = bordered.pencil
+    total = abs(pencil.M) + abs(pencil.D) + abs(pencil.K)
+    empty = np.flatnonzero(np.diff(scipy.sparse.csc_array(total).indptr) == 0)
+    empty = empty[empty < bordered.n]
+    if empty.size:
+        names = ", ".join(str(labels[i]) for i in empty[:10]) + (" ..." if empty.size > 10 else "")
+        raise ModelError(f"solve_modes: coordinate(s) {names} have no mass, damping or stiffness: the problem is singular")
+
+
