@@ -79,8 +79,8 @@ def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto
     sigma : complex, optional
         The shift: ``which="nearest"`` returns the modes nearest it (for
         modes near f Hz, ``2j * pi * f``); for ``"smallest"`` it is where the
-        sparse solver factorizes (default 0, or a small negative shift where
-        the stiffness is singular). A shift below the real axis is mirrored.
+        sparse solver factorizes (default 0: the stiffness must be regular,
+        see Raises). A shift below the real axis is mirrored.
     which : str
         ``"smallest"`` (default): lowest |lambda|; ``"nearest"``: nearest ``sigma``.
     solver : str
@@ -112,7 +112,9 @@ def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto
         has no ``sigma``.
     ModelError
         If a coordinate appears in no equation (singular problem), or P(sigma)
-        is singular.
+        is singular: the sparse solver with ``which="smallest"`` refuses a
+        singular stiffness (rigid-body modes, a mechanism), which the dense
+        solver handles.
 
     Warns
     -----

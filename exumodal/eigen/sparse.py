@@ -42,8 +42,6 @@ from .pencil import Pencil, norm_2
 
 # |nu| below this fraction of the largest is an infinite eigenvalue (nu = 0 in exact arithmetic)
 _INFINITE = 1e3 * np.finfo(float).eps
-# a shift of -this * gamma where P(0) is singular (rigid modes): P(sigma)'s condition stays below ~1e12
-_SHIFT = 1e-6
 # P(0) with a 1-norm condition estimate above this is singular to working precision
 _SINGULAR = 1e-2 / np.finfo(float).eps
 #: below this many coordinates solve_modes solves a sparse system dense (ARPACK needs k < 2n - 1)
@@ -210,8 +208,13 @@ def _left_vectors(T, values, rng, limit):
     return left, matched
 
 
-def _choose_shift(bordered, gamma, factorization):
-    """sigma = 0 where P(0) is regular and well conditioned, else -1e-6 gamma (K singular: rigid modes); and its factor."""
+def _factor_at_zero(bordered, factorization):
+    """The factor of P(0) = K (bordered with the constraints), refused where it is singular to working precision.
+
+    A singular K means rigid-body modes or a mechanism: a defective double eigenvalue at 0, whose
+    Arnoldi approximations split by sqrt(eps) and whose left and right vectors could not be paired
+    reliably here; such a model is solved dense.
+    """
     P0 = bordered.at(0.0)
     try:
         factor = factorize(P0, factorization, bordered.bordered)
@@ -219,12 +222,15 @@ def _choose_shift(bordered, gamma, factorization):
             P0.shape, matvec=factor.solve, rmatvec=lambda b: factor.solve(b, transpose=True), dtype=float
         )
         condition = scipy.sparse.linalg.norm(P0, 1) * scipy.sparse.linalg.onenormest(inverse)
-        if np.isfinite(condition) and condition <= _SINGULAR:
-            return 0.0, factor
     except ModelError:
-        pass
-    sigma = -_SHIFT * gamma
-    return sigma, factorize(bordered.at(sigma), factorization, bordered.bordered)
+        condition = np.inf
+    if not np.isfinite(condition) or condition > _SINGULAR:
+        raise ModelError(
+            "solve_modes: the stiffness matrix is singular (rigid-body modes or a mechanism: K, with the constraints "
+            f"bordered, has a 1-norm condition of {condition:.1e}); the sparse solver does not find rigid modes: "
+            "solve dense (solver='dense') or hold the model (a support, a controller)"
+        )
+    return factor
 
 
 def _shapes(bordered, T, values, vectors):
@@ -260,7 +266,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     norm_K = scipy.sparse.linalg.norm(bordered.pencil.K)
     gamma = float(np.sqrt(norm_K / norm_M)) if norm_M > 0 and norm_K > 0 else 1.0
     if sigma is None:
-        sigma, factor = _choose_shift(bordered, gamma, factorization)
+        sigma, factor = 0.0, _factor_at_zero(bordered, factorization)
     else:
         factor = factorize(bordered.at(sigma), factorization, bordered.bordered)
     rng = np.random.default_rng(_SEED)
@@ -271,14 +277,14 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
+        left, matched = _left_vectors(left_T, values, rng, limit)
+        if not matched.all():
+            # the band shrinks to exclude what could not be judged (no left eigenvector)
+            radius = min(radius, float(np.abs(1.0 / values[~matched]).min()))
+            values, vectors, left = values[matched], vectors[:, matched], left[:, matched]
         if _modes_inside(sigma + 1.0 / values, sigma, radius, which) >= n_modes or k >= limit or not finite:
             break
         k = min(2 * k, limit)
-    left, matched = _left_vectors(left_T, values, rng, limit)
-    if not matched.all():
-        # the band shrinks to exclude what could not be judged (no left eigenvector)
-        radius = min(radius, float(np.abs(1.0 / values[~matched]).min()))
-        values, vectors, left = values[matched], vectors[:, matched], left[:, matched]
     eigenvalues, right = _shapes(bordered, right_T, values, vectors)
     eigenvalues, right, left = _refined(bordered, factor, sigma, eigenvalues, right, left)
     far = radius - np.abs(eigenvalues - sigma)
