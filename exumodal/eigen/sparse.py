@@ -61,6 +61,8 @@ _REAL = 1e-8
 _MATCH = 1e-3
 # steps of residual inverse iteration (Neumaier 1985) refining each right and left eigenvector with the LU of P(sigma)
 _REFINEMENTS = 2
+# a mode whose backward error stays above this gets one step of inverse iteration with its own LU of P(lambda)
+_POLISHED = 1e-14
 
 
 class BorderedPencil:
@@ -287,6 +289,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
         k = min(2 * k, limit)
     eigenvalues, right = _shapes(bordered, right_T, values, vectors)
     eigenvalues, right, left = _refined(bordered, factor, sigma, eigenvalues, right, left)
+    eigenvalues, right, left, polished = _polished(bordered, factorization, eigenvalues.astype(complex), right, left)
     far = radius - np.abs(eigenvalues - sigma)
 
     band = Band(
@@ -306,6 +309,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
         ordering=factor.ordering,
         fill=factor.fill,
         applications=right_T.applications + left_T.applications,
+        polished=polished,
         constraint_residuals=_constraint_residuals(bordered, right),
     )
     return bordered.pencil, selection, eigenvalues, right, left, far, band, info
@@ -344,6 +348,30 @@ def _refined(bordered, factor, sigma, lam, X, Y):
         better = pencil.backward_errors(lam_new, X_new) < pencil.backward_errors(lam, X)
         X, Y, lam = np.where(better, X_new, X), np.where(better, Y_new, Y), np.where(better, lam_new, lam)
     return lam, X, Y
+
+
+def _polished(bordered, factorization, lam, X, Y):
+    """Modes whose backward error is above :data:`_POLISHED` after refinement: one step of inverse iteration each with
+    its own LU of P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with
+    P(sigma)'s condition). Returns the improved eigenpairs and the number of extra factorizations."""
+    pencil = bordered.pencil
+    errors = pencil.backward_errors(lam, X)
+    count = 0
+    for j in np.flatnonzero(errors > _POLISHED):
+        try:
+            factor = factorize(bordered.at(lam[j]), "superlu" if np.iscomplexobj(lam) else factorization, bordered.bordered)
+        except ModelError:  # lambda_j is exactly an eigenvalue: nothing to improve
+            continue
+        count += 1
+        derivative = 2.0 * lam[j] * pencil.M + pencil.D
+        x = factor.solve(derivative @ X[:, j])
+        # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
+        y = np.conj(factor.solve(np.conj(derivative.T.conj() @ Y[:, j]), transpose=True))
+        x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
+        value = _rayleigh(pencil, lam[j : j + 1], x[:, None], y[:, None])
+        if pencil.backward_errors(value, x[:, None])[0] < errors[j]:
+            lam[j], X[:, j], Y[:, j] = value[0], x, y
+    return lam, X, Y, count
 
 
 def _constraint_residuals(bordered, right):

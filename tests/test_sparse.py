@@ -1,0 +1,236 @@
+"""Sparse linearization and the sparse (shift-invert Arnoldi) eigen-solver.
+
+Expected values: the dense path (Exudyn's dense system matrices, QZ) on the
+same models, hand-assembled chain matrices, and the closed form of a
+fixed-free chain of n equal masses m and springs k (Meirovitch, "Elements of
+Vibration Analysis", Sec. 4.12; the chain is half of a fixed-fixed one of
+2n + 1 masses): omega_j = 2 sqrt(k / m) sin((2 j - 1) pi / (2 (2 n + 1))).
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import exudyn as exu
+import numpy as np
+import pytest
+import scipy.sparse
+from exudyn.itemInterface import LoadCoordinate
+from numpy.testing import assert_allclose
+
+import exumodal
+from exumodal.models import chain, flexible_arm, one_dof, radar
+
+sys.path.insert(0, str(Path(__file__).parent))
+import exudyn_models  # noqa: E402
+import test_constraints  # noqa: E402
+from helpers import add_chain, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
+
+# the models of the test suite whose linearization is in the model's coordinates
+MODELS = {
+    "one-dof": (lambda mbs: one_dof.build(mbs, k=100.0, c=7.2, kp=44.0, kd=4.8, force=10.0), dict(at="static")),
+    "chain-non-collocated": (
+        lambda mbs: chain.build(mbs, n=6, mass=[1.0, 2.0, 0.5, 1.0, 1.5, 1.0], stiffness=100.0, damping=0.3, force=2.0,
+                                controllers=[dict(sensor=0, actuator=5, kp=30.0, kd=1.5), dict(sensor=5, actuator=2, kp=20.0, kd=0.8)]),
+        dict(at="static"),
+    ),
+    "chain-moving": (
+        lambda mbs: chain.build(mbs, n=4, damping=0.3, force=2.0, controllers=[dict(sensor=0, kp=30.0, kd=1.5)]),
+        dict(),
+    ),
+    "arm-hub": (lambda mbs: flexible_arm.build(mbs, n_elements=8, tip_mass=0.1, kp=2.0, kd=0.3), dict()),
+    "arm-tip-damped": (lambda mbs: flexible_arm.build(mbs, n_elements=8, kp=1.0, kd=0.1, sensor="tip", bending_damping=0.01), dict()),
+    "radar": (lambda mbs: radar.build(mbs), dict(at="static")),
+    "ancf-cable": (lambda mbs: exudyn_models.ancf_cable(mbs, n_elements=8), dict()),
+    "constrained-mass": (lambda mbs: exudyn_models.constrained_mass_spring_damper(mbs), dict(at="static")),
+    "ancf-plate": (lambda mbs: exudyn_models.ancf_thin_plate(mbs, n_elements=2), dict()),
+    "pendulum": (lambda mbs: test_constraints.add_pendulum(mbs, 1.0, 2.0), dict()),
+}
+
+
+def both(mbs, **kwargs):
+    """The dense and the sparse linearization of one system (any NonEquilibriumWarning expected by the caller)."""
+    return exumodal.linearize(mbs, sparse=False, **kwargs), exumodal.linearize(mbs, sparse=True, **kwargs)
+
+
+@pytest.mark.parametrize("name", MODELS, ids=list(MODELS))
+def test_sparse_linearization_equals_the_dense_one(mbs, name):
+    """M, D, K, G, multipliers and accelerations of the per-item assembly against Exudyn's dense export."""
+    build, kwargs = MODELS[name]
+    build(mbs)
+    mbs.Assemble()
+    if name == "chain-moving":
+        with pytest.warns(exumodal.NonEquilibriumWarning):
+            dense, sparse = both(mbs, **kwargs)
+    else:
+        dense, sparse = both(mbs, **kwargs)
+    assert sparse.is_sparse and not dense.is_sparse
+    for field in ("M", "D", "K", "constraint_jacobian"):
+        expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
+        # Richardson-extrapolated (dense) against fourth-order central differences (sparse) where an item has no analytic Jacobian
+        assert_allclose(actual, expected, rtol=0, atol=1e-10 * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
+    assert_allclose(sparse.multipliers, dense.multipliers, rtol=1e-10, atol=1e-12)
+    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
+    assert sparse.is_equilibrium == dense.is_equilibrium
+    assert sparse.labels == dense.labels
+
+
+# models large enough for the Arnoldi solver (solve_modes solves fewer than 40 coordinates dense)
+SOLVER_MODELS = {
+    "chain-non-collocated": lambda mbs: chain.build(
+        mbs, n=60, damping=0.3, force=0.0, controllers=[dict(sensor=0, actuator=59, kp=30.0, kd=1.5), dict(sensor=40, actuator=2, kp=20.0, kd=0.8)]
+    ),
+    "arm-hub": lambda mbs: flexible_arm.build(mbs, n_elements=16, tip_mass=0.1, kp=2.0, kd=0.3),
+    "arm-tip-sensed": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=5.0, kd=0.5, sensor="tip"),
+    "arm-clamped": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=1e3),
+}
+
+
+@pytest.mark.parametrize("name", SOLVER_MODELS, ids=list(SOLVER_MODELS))
+def test_sparse_solver_agrees_with_the_dense_one(mbs, name):
+    """Eigenvalues to 1e-10 relative, or within both solvers' error bounds where an eigenvalue is worse conditioned
+    than that; shapes equal up to scale; the same kinds."""
+    SOLVER_MODELS[name](mbs)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    n_modes = 6
+    dense = exumodal.solve_modes(lin.to_dense(), n_modes=n_modes)
+    sparse = exumodal.solve_modes(lin, n_modes=n_modes, solver="arnoldi")
+    tolerance = np.maximum(1e-10 * np.abs(dense.eigenvalues), dense.error_bounds + sparse.error_bounds)
+    assert np.all(np.abs(sparse.eigenvalues - dense.eigenvalues) <= tolerance)
+    assert sparse.kinds == dense.kinds
+    for expected, actual in zip(dense.shapes.T, sparse.shapes.T):
+        mac = abs(np.vdot(expected, actual)) / (np.linalg.norm(expected) * np.linalg.norm(actual))
+        assert mac == pytest.approx(1.0, abs=1e-6)
+    assert sparse.band is not None and dense.band is None
+    assert "deflated Arnoldi" in sparse.table()
+
+
+def test_twenty_thousand_masses_against_the_closed_form(mbs):
+    """A fixed-free chain of n = 20 000 masses: linearized sparse (automatically) and its 5 lowest modes by Arnoldi."""
+    n, m, k = 20_000, 0.5, 2.0e4
+    chain.build(mbs, n=n, mass=m, stiffness=k, force=0.0)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs)
+    assert lin.is_sparse and lin.size == n and lin.K.nnz == 3 * n - 2
+    result = exumodal.solve_modes(lin, n_modes=5)
+    j = np.arange(1, 6)
+    expected = 2.0 * math.sqrt(k / m) * np.sin((2 * j - 1) * math.pi / (2 * (2 * n + 1)))
+    assert_allclose(result.damped_frequencies, expected, rtol=1e-9)
+    assert result.kinds == ("oscillatory",) * 5
+    assert np.all(result.backward_errors < 1e-12)
+    assert result.band.count >= 10 and result.band.radius > expected[-1]
+
+
+def test_a_repeated_eigenvalue_is_found_twice(mbs):
+    """Two equal, uncoupled chains: every eigenvalue is double, of which a Krylov space holds one copy in exact
+    arithmetic; the deflated check must find the second one."""
+    masses, springs, dampers = [1.0] * 30, [100.0] * 30, [0.2] * 30
+    add_chain(mbs, masses, springs, dampers)
+    add_chain(mbs, masses, springs, dampers)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    result = exumodal.solve_modes(lin, n_modes=6)
+    M, D, K = chain_matrices(masses, springs, dampers)
+    single = upper_half(companion_eigenvalues(M, D, K))[np.argsort(np.abs(upper_half(companion_eigenvalues(M, D, K))))]
+    assert_allclose(result.eigenvalues, np.repeat(single[:3], 2), rtol=1e-10)
+
+
+def test_a_frequency_band_nearest_a_shift(mbs):
+    """which='nearest' with sigma = 2 pi i f: the modes nearest 3 Hz of a 200-mass chain, as the dense solver orders them."""
+    chain.build(mbs, n=200, damping=0.05, force=0.0, controllers=[dict(sensor=10, actuator=150, kp=20.0, kd=0.5)])
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    sigma = 2j * math.pi * 3.0
+    sparse = exumodal.solve_modes(lin, n_modes=4, sigma=sigma, which="nearest")
+    dense = exumodal.solve_modes(lin.to_dense(), n_modes=4, sigma=sigma, which="nearest")
+    assert_allclose(sparse.eigenvalues, dense.eigenvalues, rtol=1e-10)
+    assert sparse.band.center == sigma
+
+
+def test_sparse_path_sees_an_undeclared_load_user_function(mbs):
+    """A PD law as a load user function whose sensed coordinate is not declared: the dense path warns that it is left
+    out, the sparse one finds what the function reads and has the closed loop (hand-assembled)."""
+    import exudyn as exu
+
+    masses, springs, dampers, kp, kd = [1.0, 0.5], [100.0, 50.0], [0.4, 0.4], 40.0, 0.5
+    markers = add_chain(mbs, masses, springs, dampers)
+    sensed = mbs.GetMarker(markers[0])["nodeNumber"]
+
+    def pd(mbs_, t, load):
+        x = mbs_.GetNodeOutput(sensed, exu.OutputVariableType.Coordinates)
+        v = mbs_.GetNodeOutput(sensed, exu.OutputVariableType.Coordinates_t)
+        return -kp * x - kd * v
+
+    mbs.AddLoad(LoadCoordinate(markerNumber=markers[1], load=0.0, loadUserFunction=pd))
+    mbs.Assemble()
+    with pytest.warns(exumodal.ClosedLoopWarning, match="left out of the closed loop"):
+        exumodal.linearize(mbs, sparse=False)
+    lin = exumodal.linearize(mbs, sparse=True)
+    M, D, K = chain_matrices(masses, springs, dampers)
+    K[1, 0] += kp
+    D[1, 0] += kd
+    assert_allclose(lin.K.toarray(), K, rtol=1e-9, atol=1e-9)
+    assert_allclose(lin.D.toarray(), D, rtol=1e-9, atol=1e-9)
+    classical = exumodal.linearize(mbs, sparse=True, include_controllers=False)
+    assert_allclose(classical.K.toarray(), chain_matrices(masses, springs, dampers)[2], atol=1e-9)
+
+
+def test_sparse_linearized_system_interface():
+    M = scipy.sparse.diags([1.0, 2.0, 3.0])
+    lin = exumodal.LinearizedSystem(M=M, D=np.zeros((3, 3)), K=scipy.sparse.diags([4.0, 5.0, 6.0]))
+    assert lin.is_sparse and isinstance(lin.D, scipy.sparse.csr_array) and lin.constraint_jacobian.shape == (0, 3)
+    assert_allclose(lin.to_dense().K, np.diag([4.0, 5.0, 6.0]))
+    assert lin.to_dense().to_sparse().is_sparse
+    with pytest.raises(ValueError, match="read-only"):
+        lin.K.data[0] = 1.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        (dict(), exumodal.ParameterError, r"the arnoldi solver finds some modes: pass n_modes="),
+        (dict(n_modes=2, which="nearest"), exumodal.ParameterError, "which='nearest' needs a shift sigma"),
+        (dict(n_modes=2, which="largest"), exumodal.ParameterError, r"which must be one of \('smallest', 'nearest'\), got 'largest'"),
+        (dict(n_modes=2, solver="qz"), exumodal.ParameterError, "solver must be one of"),
+        (dict(n_modes=2, factorization="umfpack"), exumodal.ParameterError, "factorization must be one of"),
+        (dict(n_modes=2, sigma="1j"), exumodal.InputTypeError, "sigma must be a number, got '1j'"),
+    ],
+    ids=["no-n_modes", "nearest-without-sigma", "bad-which", "bad-solver", "bad-factorization", "sigma-string"],
+)
+def test_bad_input_to_the_sparse_solver(mbs, kwargs, error, message):
+    chain.build(mbs, n=60, force=0.0)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    with pytest.raises(error, match=message):
+        exumodal.solve_modes(lin, **kwargs)
+
+
+def test_sparse_solver_refuses_rigid_modes(mbs):
+    """A free chain (no spring to ground) has a rigid mode: the sparse solver says so rather than guess."""
+    chain.build(mbs, n=60, stiffness=[0.0] + [100.0] * 59, force=0.0)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    with pytest.raises(exumodal.ModelError, match="the stiffness matrix is singular .* solve dense"):
+        exumodal.solve_modes(lin, n_modes=3)
+    assert exumodal.solve_modes(lin, n_modes=3, solver="dense").kinds[0] == "rigid"
+
+
+def test_sparse_linearization_refuses_what_needs_independent_coordinates(mbs):
+    test_constraints.add_pendulum(mbs, 2.0, 3.0, velocity=(4.0, 0.0), gravity=0.0)
+    mbs.Assemble()
+    with pytest.raises(exumodal.ParameterError, match="off an equilibrium a constrained model is linearized in independent coordinates"):
+        exumodal.linearize(mbs, sparse=True)
+    with pytest.raises(exumodal.ParameterError, match="sparse=True linearizes in the model's coordinates, but independent= was given"):
+        exumodal.linearize(mbs, sparse=True, independent=["node0/q0"])
+
+
+def test_sparse_linearization_refuses_3d_rotations():
+    from rigid_bodies import physical_pendulum
+
+    container = exu.SystemContainer()
+    mbs = container.AddSystem()
+    physical_pendulum(mbs, node_type=exu.NodeType.RotationEulerParameters, turn=np.eye(3))
+    mbs.Assemble()
+    with pytest.raises(exumodal.ParameterError, match="3-D rigid-body rotation nodes"):
+        exumodal.linearize(mbs, sparse=True)
