@@ -211,7 +211,7 @@ def test_sparse_solver_refuses_rigid_modes(mbs):
     chain.build(mbs, n=60, stiffness=[0.0] + [100.0] * 59, force=0.0)
     mbs.Assemble()
     lin = exumodal.linearize(mbs, sparse=True)
-    with pytest.raises(exumodal.ModelError, match="the stiffness matrix is singular .* solve dense"):
+    with pytest.raises(exumodal.ModelError, match="the sparse solver does not find rigid-body modes .* solve dense"):
         exumodal.solve_modes(lin, n_modes=3)
     assert exumodal.solve_modes(lin, n_modes=3, solver="dense").kinds[0] == "rigid"
 

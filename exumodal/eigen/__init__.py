@@ -16,12 +16,12 @@ import numpy as np
 import scipy.sparse
 
 from ..checks import positive_integer, real_number
-from ..errors import AccuracyWarning, InputTypeError, ParameterError
+from ..errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
 from ..linearize import LinearizedSystem, linearize
 from ..results import ModalResult
 from .dense import constraint_basis, dense_eigenpairs
 from .pencil import classified, normalized, orthogonalize_repeated
-from .sparse import SMALL, arnoldi_eigenpairs
+from .sparse import RIGID_ADVICE, SMALL, arnoldi_eigenpairs
 
 # a mode with a larger backward error is reported with an AccuracyWarning
 _RELIABLE = 1e-8
@@ -156,6 +156,8 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
 
         pencil, to_coordinates, eigenvalues, right, left, far, band, residuals = slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
     eigenvalues, shapes, kinds, bounds, conditions, far = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
+    if band is not None and "rigid" in kinds:
+        raise ModelError(f"solve_modes: an eigenvalue found is zero within its error bound; {RIGID_ADVICE}")
     key = _distance(eigenvalues, sigma, which)
     order = np.lexsort((eigenvalues.real, key))
     if n_modes is not None:

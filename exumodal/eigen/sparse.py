@@ -42,8 +42,12 @@ from .pencil import Pencil, norm_2
 
 # |nu| below this fraction of the largest is an infinite eigenvalue (nu = 0 in exact arithmetic)
 _INFINITE = 1e3 * np.finfo(float).eps
-# P(0) with a 1-norm condition estimate above this is singular to working precision
-_SINGULAR = 1e-2 / np.finfo(float).eps
+#: what a sparse solve says of rigid-body modes (a singular K, a defective double eigenvalue at 0, whose Arnoldi
+#: approximations split by sqrt(eps) and whose left and right vectors are not paired reliably here)
+RIGID_ADVICE = (
+    "the sparse solver does not find rigid-body modes (a singular stiffness: a free body, a mechanism): "
+    "solve dense (solver='dense') or hold the model (a support, a controller)"
+)
 #: below this many coordinates solve_modes solves a sparse system dense (ARPACK needs k < 2n - 1)
 SMALL = 40
 _SEED = 20261213
@@ -192,16 +196,20 @@ def _left_vectors(T, values, rng, limit):
     """Left eigenvectors y (y^H P(lambda) = 0) of the right problem's eigenvalues ``nu``, from the transposed problem.
 
     The transposed problem has the same eigenvalues: its Arnoldi run (asked for some more) is completed
-    like the right one and each right eigenvalue paired with the nearest left one (an assignment); y is
-    the conjugate eigenvector. Returns the left vectors and which right eigenvalues found a partner
+    like the right one and each right eigenvalue paired with the nearest left one (an assignment, kept
+    where it is unambiguous; both are refined together afterwards); y is the conjugate eigenvector. Returns the left vectors and which right eigenvalues found a partner
     (one at the band's edge, in a cluster, may not).
     """
     margin = max(6, len(values) // 2)
     for _ in range(2):
         left_values, left_vectors, _, _ = _found(T, min(len(values) + margin, limit), rng)
         rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
+        # a pair is unambiguous if its left eigenvalue is nearer than half the right one's distance to the others
+        distance = np.abs(values[:, None] - values[None, :])
+        np.fill_diagonal(distance, np.inf)
+        allowed = np.maximum(_MATCH * np.abs(values), 0.5 * distance.min(axis=1, initial=np.inf))
         matched = np.zeros(len(values), dtype=bool)
-        matched[rows] = np.abs(values[rows] - left_values[columns]) <= _MATCH * np.abs(values[rows])
+        matched[rows] = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
         if matched.all():
             break
         margin *= 2
@@ -211,28 +219,11 @@ def _left_vectors(T, values, rng, limit):
 
 
 def _factor_at_zero(bordered, factorization):
-    """The factor of P(0) = K (bordered with the constraints), refused where it is singular to working precision.
-
-    A singular K means rigid-body modes or a mechanism: a defective double eigenvalue at 0, whose
-    Arnoldi approximations split by sqrt(eps) and whose left and right vectors could not be paired
-    reliably here; such a model is solved dense.
-    """
-    P0 = bordered.at(0.0)
+    """The factor of P(0) = K (bordered with the constraints), refused where it is exactly singular."""
     try:
-        factor = factorize(P0, factorization, bordered.bordered)
-        inverse = scipy.sparse.linalg.LinearOperator(
-            P0.shape, matvec=factor.solve, rmatvec=lambda b: factor.solve(b, transpose=True), dtype=float
-        )
-        condition = scipy.sparse.linalg.norm(P0, 1) * scipy.sparse.linalg.onenormest(inverse)
-    except ModelError:
-        condition = np.inf
-    if not np.isfinite(condition) or condition > _SINGULAR:
-        raise ModelError(
-            "solve_modes: the stiffness matrix is singular (rigid-body modes or a mechanism: K, with the constraints "
-            f"bordered, has a 1-norm condition of {condition:.1e}); the sparse solver does not find rigid modes: "
-            "solve dense (solver='dense') or hold the model (a support, a controller)"
-        )
-    return factor
+        return factorize(bordered.at(0.0), factorization, bordered.bordered)
+    except ModelError as error:
+        raise ModelError(f"{error}; {RIGID_ADVICE}") from error
 
 
 def _shapes(bordered, T, values, vectors):
