@@ -21,6 +21,7 @@ import warnings
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import threadpool_limits
 
 from .checks import positive_integer
 from .errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
@@ -109,7 +110,9 @@ def _quadratic_eigenpairs(pencil):
     identity, zero = np.eye(n), np.zeros((n, n))
     A = np.block([[zero, identity], [-delta * K, -gamma * delta * D]])
     B = np.block([[identity, zero], [zero, gamma**2 * delta * M]])
-    (alpha, beta), left, right = scipy.linalg.eig(A, B, left=True, right=True, homogeneous_eigvals=True)
+    # QZ gains little from a second BLAS thread, and loses up to 10x when the other core is busy
+    with threadpool_limits(limits=1, user_api="blas"):
+        (alpha, beta), left, right = scipy.linalg.eig(A, B, left=True, right=True, homogeneous_eigvals=True)
     finite = np.abs(alpha) <= _INFINITE * np.abs(beta)
     mu = alpha[finite] / beta[finite]
     right, left = right[:, finite], left[:, finite]

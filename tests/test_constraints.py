@@ -216,7 +216,7 @@ def test_turning_point_in_either_coordinate(mbs, independent, expected):
     marker = add_mass_point(mbs, (0.0, -1.0), 1.0)
     mbs.AddObject(ObjectConnectorDistance(markerNumbers=[ground_marker(mbs), marker], distance=1.0))
     state = ([math.sin(math.radians(60.0)), 1.0 - math.cos(math.radians(60.0))], [0.0, 0.0])
-    with pytest.warns(exumodal.NonEquilibriumWarning, match=f"independent coordinates {independent}$"):
+    with pytest.warns(exumodal.NonEquilibriumWarning, match=f"independent coordinates {independent}; at=.static."):
         lin = exumodal.linearize(mbs, at=state, independent=[independent])
     assert [str(label) for label in lin.labels] == [independent]
     result = exumodal.solve_modes(lin)

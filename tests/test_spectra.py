@@ -9,7 +9,6 @@ characteristic polynomials solved by numpy.roots.
 
 import math
 
-import exudyn as exu
 import numpy as np
 import pytest
 from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D

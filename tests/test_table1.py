@@ -9,7 +9,6 @@ form) and the FEDEM periods of its Fig. 8 and 9.
 
 import math
 
-import exudyn as exu
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose

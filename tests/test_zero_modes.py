@@ -17,7 +17,6 @@ import math
 
 import mpmath
 import numpy as np
-import pytest
 from numpy.testing import assert_allclose
 
 import exumodal

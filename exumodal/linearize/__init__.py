@@ -60,8 +60,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     independent : sequence, optional
         Write the equations in these independent coordinates (coordinate
         partitioning): global ODE2 indices, :class:`CoordinateLabel` or their
-        strings such as ``"node1/q2"``; a 3-D rotation is named by its
-        body-frame increments ``"node3/rx"``, ``"ry"``, ``"rz"``. Default:
+        strings such as ``"node1/q2"``; a 3-D rigid body's coordinates are
+        its body-frame increments ``"node3/tx"`` ... ``"node3/tz"`` (translation)
+        and ``"node3/rx"`` ... ``"node3/rz"`` (rotation). Default:
         chosen by a pivoted factorization of the constraint Jacobian where the
         choice matters (see Notes).
     static_settings : exudyn.SimulationSettings, optional
@@ -104,9 +105,11 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     At an equilibrium the modes do not depend on the coordinates: the
     equations are written in the model's coordinates, with the constraints
     in ``constraint_jacobian``. Away from it the frozen modes do, and
-    exumodal uses standard ones: the model's coordinates for an unconstrained
-    model without 3-D rotations; otherwise independent coordinates with
-    every 3-D rotation as a body-frame increment (also at an equilibrium:
+    exumodal uses standard ones: the model's coordinates for a model without
+    3-D rigid bodies whose constraints, if any, are linear (their null space
+    is then exact); otherwise independent coordinates with
+    every 3-D rigid body in increments of its body frame moving with the
+    operating point (also at an equilibrium, where this gives the same modes:
     Exudyn's Lie-group rotation-vector node needs it). The system's state is
     restored afterwards.
     """
@@ -126,7 +129,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         is_equilibrium=equilibrium,
     )
 
-    if independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.G.shape[0]):
+    # with linear constraints (a constant Jacobian) the null space is exact away from equilibria too
+    if independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.curved_constraints):
         lin = LinearizedSystem(
             M=state.M,
             D=state.D,

@@ -6,7 +6,6 @@ functions work on the system's *current* configuration; :class:`ExudynModel`
 sets that configuration and restores the system afterwards.
 """
 
-import copy
 from contextlib import contextmanager
 
 import numpy as np
@@ -305,21 +304,30 @@ def constraint_stiffness(model, multipliers, coordinates):
     return stiffness
 
 
+def changes_with_configuration(model, coordinates, evaluate):
+    """True if ``evaluate()`` (a matrix at the model's current state) changes when every coordinate changes a little.
+
+    One change of all coordinates at once tells a constant mass matrix (masses, ANCF
+    elements, generic objects) or a constant constraint Jacobian (linear constraints)
+    from one that depends on the configuration.
+    """
+    before = evaluate()
+    rng = np.random.default_rng(20261213)
+    scale = max(1.0, float(np.abs(coordinates).max(initial=0.0)))
+    model.set_coordinates(coordinates + 1e-3 * scale * rng.uniform(-1.0, 1.0, len(coordinates)))
+    changed = not np.array_equal(evaluate(), before)
+    model.set_coordinates(coordinates)
+    return changed
+
+
 def inertia_stiffness(model, coordinates, accelerations):
     """d(M(q) a)/dq with the accelerations a fixed (zero where the mass matrix does not depend on q).
 
     Exudyn's Jacobians are those of the right-hand side; off an equilibrium (a != 0) the
-    configuration dependence of the mass matrix adds this term to the stiffness. Whether M
-    depends on q at all is seen from one change of every coordinate: a constant mass matrix
-    (masses, ANCF elements, generic objects) costs nothing more.
+    configuration dependence of the mass matrix adds this term to the stiffness.
     """
     n = len(coordinates)
-    M = model.mass_matrix()
-    rng = np.random.default_rng(20261213)
-    model.set_coordinates(coordinates + 1e-3 * max(1.0, float(np.abs(coordinates).max(initial=0.0))) * rng.uniform(-1.0, 1.0, n))
-    constant = np.array_equal(model.mass_matrix(), M)
-    model.set_coordinates(coordinates)
-    if constant:
+    if not changes_with_configuration(model, coordinates, model.mass_matrix):
         return np.zeros((n, n))
     return central_differences(model, coordinates, range(n), lambda: model.mass_matrix() @ accelerations)
 
@@ -354,8 +362,3 @@ def load_user_function_check(mbs, coordinates, velocities, time, K_loads, D_load
     noise = 1e3 * np.finfo(float).eps * forces / step * np.sqrt(n)
     mismatch = np.linalg.norm(actual - (-(K_loads @ dq + D_loads @ dv)))
     return 0.0 if mismatch <= noise else float(mismatch / max(np.linalg.norm(actual), noise))
-
-
-def copy_settings(settings):
-    """A deep copy of Exudyn simulation settings."""
-    return copy.deepcopy(settings)

@@ -3,11 +3,12 @@
 Away from an equilibrium the frozen modes depend on the coordinates the
 equations are written in. exumodal writes them in standard ones:
 
-- every 3-D rotation as a body-frame increment x about the operating point's
-  orientation moving with its angular velocity, R = R0 exp(t [omega0]) exp([x])
-  (the Lie-group linearization: a steady spin is then an equilibrium of the
-  increments, and the modes do not depend on the rotation parameters or on
-  the body's orientation);
+- every 3-D rigid body in increments of its body frame moving with the
+  operating point, x = x0 + t v0 + R(t) xi and R = R(t) exp([theta]) with
+  R(t) = R0 exp(t [omega0]) (the Lie-group linearization: a steady spin is then
+  an equilibrium of the increments, a spinning rotor on isotropic bearings has
+  constant equations, and the modes do not depend on the rotation parameters or
+  on the body's orientation);
 - with constraints, independent coordinates y (Wehage and Haug's coordinate
   partitioning): the dependent ones follow from the constraints at position,
   velocity and acceleration level.
@@ -399,11 +400,11 @@ def reduced_matrices(partition, operating_point, matrices, errors):
     dq_tt_by_velocity = _derivative(along_velocities, n_y, velocity_steps)
     partition.model.set_coordinates(q0)
     inertial = T.T @ M @ dq_tt_by_velocity
-    curvature = d_force + T.T @ (D @ dq_t + M @ dq_tt)
+    geometric = d_force + T.T @ (D @ dq_t + M @ dq_tt)  # the maps' curvature: zero for linear maps at rest
     M_y = T.T @ M @ T
     D_y = T.T @ D @ T + inertial
-    K_y = T.T @ K @ dq + curvature
+    K_y = T.T @ K @ dq + geometric
     size = np.linalg.norm(T) * max(np.linalg.norm(T), np.linalg.norm(dq))
     error_D = size * errors[0] + _MAP_ACCURACY * np.linalg.norm(inertial)
-    error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(curvature)
+    error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(geometric)
     return M_y, D_y, K_y, dq, (error_D, error_K)

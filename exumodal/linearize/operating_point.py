@@ -1,5 +1,6 @@
 """The operating point of a linearization: the state, its consistent accelerations, and whether it is an equilibrium."""
 
+import copy
 import warnings
 from typing import NamedTuple
 
@@ -14,9 +15,9 @@ from .assembly import (
     INITIAL,
     ExudynModel,
     assemble,
+    changes_with_configuration,
     constraint_stiffness,
     controller_matrices,
-    copy_settings,
     extrapolated_jacobians,
     inertia_stiffness,
     initial_state,
@@ -43,7 +44,8 @@ class State(NamedTuple):
 
     ``K`` is -df/dq plus, where the accelerations are not negligible, d(M a)/dq;
     ``K_constraints`` the stiffness of the preloaded constraints (d(C_q^T lambda)/dq);
-    ``errors`` estimates of the errors (2-norms) that numerical derivatives left in D and K.
+    ``errors`` estimates of the errors (norms) that numerical derivatives left in D and K;
+    ``curved_constraints`` whether the constraint Jacobian changes with the configuration.
     """
 
     coordinates: np.ndarray
@@ -58,6 +60,7 @@ class State(NamedTuple):
     accelerations: np.ndarray
     multipliers: np.ndarray
     errors: tuple
+    curved_constraints: bool
 
 
 def requested_state(mbs, at, static_settings=None):
@@ -161,12 +164,13 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
         M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
         accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
         K_constraints = constraint_stiffness(model, multipliers, coordinates) if G.shape[0] else np.zeros_like(K)
+        curved = bool(G.shape[0]) and changes_with_configuration(model, coordinates, model.constraint_jacobian)
         error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(K_constraints)
         if not _negligible(accelerations, M, K + K_constraints, charts.length):
             inertia = inertia_stiffness(model, coordinates, accelerations)
             K = K + inertia
             error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(inertia)
-    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K))
+    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K), curved)
 
 
 def equilibrium_residuals(state, length):
@@ -210,7 +214,7 @@ def static_equilibrium(mbs, settings=None):
         # start where the stiffness is singular, e.g. a slack spring that stiffens laterally under load
         settings.staticSolver.stabilizerODE2term = 1.0
     elif isinstance(settings, exu.SimulationSettings):
-        settings = copy_settings(settings)
+        settings = copy.deepcopy(settings)
         settings.solution.file.write = False
     else:
         raise InputTypeError(f"linearize: static_settings must be an exudyn.SimulationSettings, got {type(settings).__name__}")

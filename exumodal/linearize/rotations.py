@@ -85,10 +85,6 @@ class RotationParameters:
                 p /= np.linalg.norm(p)
         return p
 
-    def position_tangent(self, p):
-        """dp / dx at parameters p: the change of the parameters per body-frame increment x."""
-        return self._rate_map(p)
-
     def velocity_coordinates(self, p, omega):
         """The node's rotation velocity coordinates for body-frame angular velocity omega."""
         if self.lie_group:
