@@ -25,7 +25,7 @@ WINDOW = (1600, 1000)
 def screenshot(rrd, png, window=WINDOW):
     """Open ``rrd`` in the Rerun viewer (its default blueprint) on a virtual display and save what it shows to ``png``."""
     size = f"{window[0]}x{window[1]}"
-    command = ["xvfb-run", "-a", "-s", f"-screen 0 {size}x24", sys.executable, "-m", "rerun", str(rrd), "--screenshot-to", str(png), "--window-size", size]
+    command = ["xvfb-run", "-a", "-s", f"-screen 0 {size}x24", sys.executable, "-m", "rerun", str(rrd), "--new", "--screenshot-to", str(png), "--window-size", size]
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     if done.returncode != 0 or not Path(png).is_file():
         raise RuntimeError(f"the Rerun viewer did not write {png} (exit code {done.returncode}): {done.stderr.strip()[-2000:]}")
