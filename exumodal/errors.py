@@ -47,6 +47,10 @@ class ClosedLoopWarning(UserWarning):
     """Part of a controller's feedback is not in the linearization (a load user function Exudyn cannot see into)."""
 
 
+class SaturationWarning(UserWarning):
+    """A controller's force reached its saturation in a transient: the run is nonlinear, the linearization is not."""
+
+
 class RerunDisabledWarning(UserWarning):
     """A Rerun file was asked for while ``RERUN=off`` disables writing it."""
 

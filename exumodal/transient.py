@@ -18,7 +18,8 @@ from .checks import positive_number, real_number
 from .controllers import controllers_of
 from .eigen import solve_modes
 from .errors import InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
-from .linearize import coordinate_labels, global_index, linearize
+from .linearize import coordinate_labels, linearize
+from .linearize.operating_point import consistent_initial_state
 from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_stream, rerun_enabled
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)
@@ -46,10 +47,18 @@ class TimeHistory:
         named ``MarkerNodeCoordinate`` on the coordinate (``"azimuth"``),
         else the node's name and the coordinate (``"node1/x"``).
     controller_names : tuple of str
-        The exumodal controllers of the system.
-    controller_forces, controller_references : numpy.ndarray
-        Each controller's force kp (x_ref - x) + kd (v_ref - v) and reference
-        x_ref, shape (N, number of controllers).
+        A name per force of the exumodal controllers of the system: the
+        controller's name, ``name/u<k>`` for a controller with several forces.
+    controller_forces : numpy.ndarray
+        Those forces as applied (saturated where a controller saturates),
+        shape (N, number of forces); a PD controller's kp (x_ref - x) + kd (v_ref - v).
+    signal_names : tuple of str
+        A name per tracked signal of the controllers (a PID's sensed signal,
+        each signal of a state-space controller): the controller's name, or
+        ``name/y<k>`` for several.
+    controller_signals, controller_references : numpy.ndarray
+        Those signals as sensed and their references, shape (N, number of
+        tracked signals).
     modes : tuple of (float, ModalResult)
         With ``simulate(..., modal_at=times)``: the closed-loop modes
         linearized about the recorded state at each of those times.
@@ -63,6 +72,8 @@ class TimeHistory:
     controller_names: tuple
     controller_forces: np.ndarray
     controller_references: np.ndarray
+    signal_names: tuple = ()
+    controller_signals: np.ndarray = None
     modes: tuple = ()
 
     def __len__(self):
@@ -134,10 +145,12 @@ class _Recorder:
         self.labels, self.names = coordinate_labels(mbs), coordinate_names(mbs)
         self.columns = {node: np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int) for node in sensors}
         self.controllers = controllers_of(mbs)
-        self.sensed = [global_index(mbs, *controller.sensor_coordinate) for controller in self.controllers]
-        rows, n, m = steps + 1, len(self.labels), len(self.controllers)
+        self.force_names = tuple(name for controller in self.controllers for name in controller.force_names)
+        self.signal_names = tuple(name for controller in self.controllers for name in controller.tracked_names)
+        rows, n = steps + 1, len(self.labels)
         self.time, self.coordinates, self.velocities = np.zeros(rows), np.zeros((rows, n)), np.zeros((rows, n))
-        self.forces, self.references = np.zeros((rows, m)), np.zeros((rows, m))
+        self.forces, self.commanded = np.zeros((rows, len(self.force_names))), np.zeros((rows, len(self.force_names)))
+        self.signals, self.references = np.zeros((rows, len(self.signal_names))), np.zeros((rows, len(self.signal_names)))
         self.filled = 0
 
     def block(self, skip):
@@ -160,10 +173,16 @@ class _Recorder:
         diverged = not finite.all()
         if diverged:
             block = slice(self.filled, self.filled + int(np.argmin(finite)))
-        time = self.time[block]
-        for i, (controller, sensed) in enumerate(zip(self.controllers, self.sensed)):
-            self.forces[block, i] = controller.force(time, self.coordinates[block, sensed], self.velocities[block, sensed])
-            self.references[block, i] = controller.reference_at(time)[0]
+        time, coordinates, velocities = self.time[block], self.coordinates[block], self.velocities[block]
+        force, signal = 0, 0
+        for controller in self.controllers:
+            forces = slice(force, force + len(controller.force_names))
+            self.forces[block, forces], self.commanded[block, forces] = controller.forces(self.mbs, time, coordinates, velocities)
+            tracked = np.array(controller.tracked).reshape(-1, 2)
+            signals = slice(signal, signal + len(tracked))
+            self.signals[block, signals] = controller.signals(self.mbs, coordinates, velocities)[:, tracked[:, 0]]
+            self.references[block, signals] = np.atleast_2d(controller.references_at(time))[:, tracked[:, 1]]
+            force, signal = forces.stop, signals.stop
         self.filled = block.stop
         return self.history(block), diverged
 
@@ -176,10 +195,20 @@ class _Recorder:
             velocities=self.velocities[rows],
             labels=self.labels,
             names=self.names,
-            controller_names=tuple(controller.name for controller in self.controllers),
+            controller_names=self.force_names,
             controller_forces=self.forces[rows],
             controller_references=self.references[rows],
+            signal_names=self.signal_names,
+            controller_signals=self.signals[rows],
         )
+
+    def warn_if_saturated(self, owner):
+        """A SaturationWarning per controller whose commanded forces exceeded its limits in the recorded steps."""
+        force = 0
+        for controller in self.controllers:
+            forces = slice(force, force + len(controller.force_names))
+            controller.warn_if_saturated(owner, self.time[: self.filled], self.commanded[: self.filled, forces])
+            force = forces.stop
 
 
 def _modes_along(mbs, history, times):
@@ -346,6 +375,16 @@ def simulate(
     -----
     RerunDisabledWarning
         If a Rerun file or stream is given while ``RERUN=off`` disables it.
+    SaturationWarning
+        If a controller's force reached its saturation during the run.
+
+    Notes
+    -----
+    Massless coordinates (controller states, massless nodes) make the mass
+    matrix singular, where Exudyn's initial accelerations would be zeros:
+    the run then starts from consistent ones, and from the velocities of the
+    massless coordinates that their rows demand (a controller state's rate
+    x_c' = A x_c + B e), whatever the initial velocities there were.
     """
     owner = "simulate"
     t_end, step = positive_number(owner, "t_end", t_end), positive_number(owner, "step", step)
@@ -377,6 +416,11 @@ def simulate(
     initial_accelerations = mbs.systemData.GetODE2Coordinates_tt(configuration=exu.ConfigurationType.Initial)
     failure = cause = None
     try:
+        consistent = consistent_initial_state(mbs)
+        if consistent is not None:  # massless coordinates: Exudyn's own initial accelerations would be zeros
+            mbs.systemData.SetODE2Coordinates_t(consistent[0], exu.ConfigurationType.Initial)
+            mbs.systemData.SetODE2Coordinates_tt(consistent[1], exu.ConfigurationType.Initial)
+            solver_settings.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
         log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
         recorder = _Recorder(mbs, sensors, steps)
         bar = _progress_bar(owner, progress, steps, t_end)
@@ -402,6 +446,7 @@ def simulate(
             per_step = max(clock.perf_counter() - started, 1e-9) / size
             size = max(LEAST_BLOCK, int(BLOCK_SECONDS / per_step))
         history = recorder.history()
+        recorder.warn_if_saturated(owner)
         if failure is None and modal_at:
             history = dataclasses.replace(history, modes=_modes_along(mbs, history, modal_at))
         if log is not None:

@@ -171,7 +171,7 @@ class TestBadInput:
             exumodal.PDController(mbs, sensor=handles.marker, actuator=marker, kp=1.0)
 
     def test_marker_not_an_index(self, mbs):
-        with pytest.raises(exumodal.InputTypeError, match="PDController: sensor must be an Exudyn marker index, got 0.5"):
+        with pytest.raises(exumodal.InputTypeError, match=r"PDController: sensor must be an Exudyn marker index, a \(child, parent\) pair of them or a Sensor, got 0.5"):
             exumodal.PDController(mbs, sensor=0.5, kp=1.0)
 
     def test_marker_on_ground_node(self, mbs):

@@ -116,6 +116,68 @@ def _consistent_accelerations(model, charts, M, G, forces, accelerations, multip
     return solution[:n], solution[n:]
 
 
+def massless_coordinates(M):
+    """A mask of the coordinates without mass (zero row and column of M): controller states, massless nodes."""
+    return np.all(M == 0, axis=0) & np.all(M == 0, axis=1)
+
+
+def _force_rate(model, coordinates, velocities, time):
+    """df/dt at a fixed state (loads that are functions of time) by a one-sided second-order difference."""
+    step = 1e-5 * max(1.0, abs(time))
+    values = []
+    for k in range(3):
+        model.set_state(coordinates, velocities, time + k * step)
+        values.append(model.forces())
+    model.set_state(coordinates, velocities, time)
+    return (-3.0 * values[0] + 4.0 * values[1] - values[2]) / (2.0 * step)
+
+
+def consistent_accelerations(M, D, K, G, forces, force_rate, velocities, gamma):
+    """Accelerations and multipliers of a system with massless coordinates.
+
+    The rows with mass are [M C^T; C 0][a; lambda] = [f; -gamma]; a massless
+    row f_z(q, q', t) = 0 has no acceleration term, so it enters once
+    differentiated in time, D_z a = df_z/dt - K_z q' (K = -df/dq, D = -df/dq').
+    Solved in the least-squares sense: exact where that system is regular
+    (controller states: D_zz = I), the smallest accelerations where it is not
+    (a massless node between springs).
+    """
+    n, m = M.shape[0], G.shape[0]
+    massless = massless_coordinates(M)
+    rows, constraint_rows, rhs = M.copy(), G.T.copy(), np.array(forces, dtype=float)
+    rows[massless], constraint_rows[massless] = D[massless], 0.0
+    rhs[massless] = force_rate[massless] - K[massless] @ velocities
+    system = np.block([[rows, constraint_rows], [G, np.zeros((m, m))]])
+    solution = scipy.linalg.lstsq(system, np.concatenate([rhs, -gamma]))[0]
+    return solution[:n], solution[n:]
+
+
+def consistent_initial_state(mbs, time=0.0):
+    """Initial velocities and accelerations of a system with massless coordinates, consistent with its initial state.
+
+    Exudyn's initial-acceleration solve fails on a singular mass matrix and
+    uses zeros. Here the velocities of the massless coordinates are those
+    their rows demand (a controller state's rate: x_c' = A x_c + B e), and
+    the accelerations those of :func:`consistent_accelerations`. Returns
+    None for a system whose every coordinate has mass (Exudyn's solve works).
+    """
+    data = mbs.systemData
+    coordinates, velocities = np.array(data.GetODE2Coordinates(INITIAL)), np.array(data.GetODE2Coordinates_t(INITIAL))
+    with ExudynModel(mbs) as model:
+        model.set_state(coordinates, velocities, time)
+        M = model.mass_matrix()
+        massless = np.flatnonzero(massless_coordinates(M))
+        if not massless.size:
+            return None
+        K, D = model.stiffness_and_damping()
+        velocities[massless] += scipy.linalg.lstsq(D[np.ix_(massless, massless)], model.forces()[massless])[0]
+        model.set_state(coordinates, velocities, time)
+        G, forces = model.constraint_jacobian(), model.forces()
+        gamma = curvature(model, NodeCharts(mbs, coordinates, velocities), coordinates, velocities) if G.shape[0] else np.zeros(0)
+        accelerations, _ = consistent_accelerations(M, D, K, G, forces, _force_rate(model, coordinates, velocities, time), velocities, gamma)
+    return velocities, accelerations
+
+
 def _negligible(accelerations, M, K, length):
     """True if the accelerations are round-off of the model's scale omega^2 L (omega^2 = ||K|| / ||M||)."""
     norm_M = np.linalg.norm(M)
@@ -132,9 +194,14 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     warn (:class:`ClosedLoopWarning`) where a load user function's state
     dependence is not in Exudyn's Jacobian.
     """
-    with initial_state(mbs, coordinates, velocities):
-        accelerations, multipliers = _exudyn_accelerations(mbs, time)
+    with ExudynModel(mbs) as model:
+        model.set_state(coordinates, velocities, time)
+        massless = massless_coordinates(model.mass_matrix()).any()
+    if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
+        with initial_state(mbs, coordinates, velocities):
+            accelerations, multipliers = _exudyn_accelerations(mbs, time)
     K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
+    K_all, D_all = K, D
     loads = user_function_loads(mbs)
     if loads:
         with without_load_user_functions(mbs, loads):
@@ -159,7 +226,12 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     with ExudynModel(mbs) as model:
         model.set_state(coordinates, velocities, time)
         M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
-        accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
+        if massless:
+            gamma = curvature(model, charts, coordinates, velocities) if G.shape[0] else np.zeros(0)
+            force_rate = _force_rate(model, coordinates, velocities, time)
+            accelerations, multipliers = consistent_accelerations(M, D_all, K_all, G, forces, force_rate, velocities, gamma)
+        else:
+            accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
         K_constraints = constraint_stiffness(model, multipliers, coordinates) if G.shape[0] else np.zeros_like(K)
         error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(K_constraints)
         if not _negligible(accelerations, M, K + K_constraints, charts.length):

@@ -1,4 +1,4 @@
-"""Time-series plots of a run: coordinates, velocities, each controller's sensed coordinate beside its reference, forces, modes.
+"""Time-series plots of a run: coordinates, velocities, each controller's sensed signal beside its reference, forces, modes.
 
 One entity per group, each row holding all of the group's values at one
 time (multi-scalar rows sharing one time column: 2-3 times faster and
@@ -7,8 +7,8 @@ smaller than a series per value):
 ==============================  =====================================================
 ``<run>/coordinates``           every ODE2 coordinate, named after the Exudyn items
 ``<run>/velocities``            their velocities, same names
-``<run>/controllers``           per controller: the sensed coordinate and x_ref
-``<run>/controller_forces``     every controller's force kp (x_ref - x) + kd (v_ref - v)
+``<run>/controllers``           per tracked controller signal: the sensed signal and its reference
+``<run>/controller_forces``     every controller force (a PD's kp (x_ref - x) + kd (v_ref - v))
 ``<run>/modes/frequencies``     per mode f_n and f_d [Hz] at the ``modal_at`` times
 ==============================  =====================================================
 """
@@ -31,20 +31,21 @@ class SignalLog:
         The run's entity path (checked).
     names : sequence of str
         A name per coordinate column.
-    controllers : sequence of (str, int)
-        Per controller its name and the column of its sensed coordinate.
+    controllers : sequence of (str, str)
+        Per tracked controller signal its name and what it senses (``azimuth``).
+    force_names : sequence of str
+        A name per controller force.
     """
 
-    def __init__(self, stream, entity, names, controllers):
+    def __init__(self, stream, entity, names, controllers, force_names):
         self.stream, self.entity = stream, entity
         self.controllers = tuple(controllers)
-        self.sensed = [column for _, column in self.controllers]
         stream.log(f"{entity}/coordinates", rr.SeriesLines(names=list(names)), static=True)
         stream.log(f"{entity}/velocities", rr.SeriesLines(names=list(names)), static=True)
         if self.controllers:
-            tracking = [label for name, column in self.controllers for label in (f"{name}: sensed {names[column]}", f"{name}: reference")]
+            tracking = [label for name, sensed in self.controllers for label in (f"{name}: sensed {sensed}", f"{name}: reference")]
             stream.log(f"{entity}/controllers", rr.SeriesLines(names=tracking), static=True)
-            stream.log(f"{entity}/controller_forces", rr.SeriesLines(names=[name for name, _ in self.controllers]), static=True)
+            stream.log(f"{entity}/controller_forces", rr.SeriesLines(names=list(force_names)), static=True)
 
     def send(self, block):
         """Log the rows of a :class:`exumodal.TimeHistory` (a block of a run)."""
@@ -54,8 +55,8 @@ class SignalLog:
         send(f"{self.entity}/coordinates", indexes=[times], columns=rr.Scalars.columns(scalars=block.coordinates))
         send(f"{self.entity}/velocities", indexes=[times], columns=rr.Scalars.columns(scalars=block.velocities))
         if self.controllers:
-            # sensed coordinate and reference side by side, per controller
-            tracking = np.stack([block.coordinates[:, self.sensed], block.controller_references], axis=2).reshape(len(block), -1)
+            # sensed signal and reference side by side, per tracked signal
+            tracking = np.stack([block.controller_signals, block.controller_references], axis=2).reshape(len(block), -1)
             send(f"{self.entity}/controllers", indexes=[times], columns=rr.Scalars.columns(scalars=tracking))
             send(f"{self.entity}/controller_forces", indexes=[times], columns=rr.Scalars.columns(scalars=block.controller_forces))
 

@@ -12,6 +12,28 @@ from .scene import Scene
 from .streams import add_views, time_column
 
 
+def _combination_name(mbs, names, controller, index):
+    """What a tracked signal is, in coordinate names: ``azimuth``, ``node2/angle - node1/angle``, ``0.5 x + ...``, ``rate of ...``."""
+    terms, rate = controller.signal_terms(index)
+    parts = []
+    for number, (coordinate, weight) in enumerate(terms):
+        name = names[global_index(mbs, *coordinate)]
+        sign = "-" if weight < 0 else ("+" if number else "")
+        magnitude = "" if abs(weight) == 1.0 else f"{abs(weight):g} "
+        parts.append(f"{sign} {magnitude}{name}".strip() if number or sign else f"{magnitude}{name}")
+    text = " ".join(parts)
+    return f"rate of {text}" if rate else text
+
+
+def tracked_signals(mbs, names):
+    """Per tracked controller signal (``TimeHistory.signal_names``): its name and what it senses."""
+    return [
+        (name, _combination_name(mbs, names, controller, signal))
+        for controller in controllers_of(mbs)
+        for name, (signal, _) in zip(controller.tracked_names, controller.tracked)
+    ]
+
+
 class RunLog:
     """Logs one run of ``exumodal.simulate`` into a stream.
 
@@ -32,8 +54,8 @@ class RunLog:
     def __init__(self, stream, mbs, entity, step, scene_rate):
         self.stream, self.mbs, self.entity = stream, mbs, entity
         self.names = coordinate_names(mbs)
-        controllers = [(c.name, global_index(mbs, *c.sensor_coordinate)) for c in controllers_of(mbs)]
-        self.signals = SignalLog(stream, entity, self.names, controllers)
+        force_names = [name for controller in controllers_of(mbs) for name in controller.force_names]
+        self.signals = SignalLog(stream, entity, self.names, tracked_signals(mbs, self.names), force_names)
         scene = None if scene_rate is None else Scene(mbs)
         self.scene = None if scene is None or scene.is_empty else scene  # nothing to draw: no empty 3-D view
         if self.scene is not None:
@@ -52,7 +74,7 @@ class RunLog:
                 frames = np.append(frames, rows[-1])  # the final state, whatever the rate
             if frames.size:
                 evaluated = self.scene.evaluate(block.coordinates[frames])
-                evaluated.send(self.stream, f"{self.entity}/scene", time_column(block.time[frames]), block.controller_references[frames])
+                evaluated.send(self.stream, f"{self.entity}/scene", time_column(block.time[frames]), block.controller_references[frames][:, self.scene.reference_columns])
         self.rows += len(block)
 
     def finish(self, history, t_end):

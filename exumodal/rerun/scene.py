@@ -12,7 +12,7 @@ What is drawn, under a base entity path (``<run>/scene``):
                             element from Exudyn's own positions (not only at its nodes)
 ``connectors``              spring-dampers, joints and constraints as lines between
                             their markers
-``controllers``             each controller whose sensed coordinate is a position: the
+``controllers``             each controller whose (first) sensed signal is a position: the
                             sensed point and the reference point, and a line between
 ``ground``                  ground nodes and objects, and a ground plane when gravity
                             says where "up" is
@@ -296,7 +296,12 @@ class Scene:
         """Controllers whose sensed coordinate moves a point along a unit direction: their sensed and reference points."""
         mbs = self.mbs
         points = self.masses + self.nodes
+        self.reference_columns = []  # per drawn controller, its column of TimeHistory.controller_references
+        tracked = 0
         for controller in controllers_of(mbs):
+            first, tracked = tracked, tracked + len(controller.tracked)
+            if controller.sensor_coordinate is None:  # a combination of coordinates or a rate: no point of its own
+                continue
             column = global_index(mbs, *controller.sensor_coordinate)
             for point in points:
                 if column not in point.columns or point.affine is None:
@@ -304,6 +309,7 @@ class Scene:
                 direction = point.affine[1][:, list(point.columns).index(column)]
                 if math.isclose(np.linalg.norm(direction), 1.0, rel_tol=1e-9):
                     self.controllers.append((controller, point, direction, column))
+                    self.reference_columns.append(first)
                     break
 
     # ---- evaluation ------------------------------------------------------------------------
