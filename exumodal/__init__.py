@@ -1,6 +1,7 @@
 """exumodal: closed-loop modal analysis of Exudyn multibody systems with feedback controllers."""
 
-from .controllers import PDController, controllers_of
+from .controllers import Actuator, PDController, PIDController, Sensor, StateSpaceController, controllers_of
+from .control import from_controller
 from .eigen import modal_analysis, solve_modes
 from .errors import (
     AccuracyWarning,
@@ -12,6 +13,7 @@ from .errors import (
     OutputPathError,
     ParameterError,
     RerunDisabledWarning,
+    SaturationWarning,
     SimulationError,
 )
 from .identify import identify_modes, zero_crossing_period
@@ -24,6 +26,7 @@ from .verify import verify
 
 __all__ = [
     "AccuracyWarning",
+    "Actuator",
     "ClosedLoopWarning",
     "CoordinateLabel",
     "ExumodalError",
@@ -34,11 +37,16 @@ __all__ = [
     "NonEquilibriumWarning",
     "OutputPathError",
     "PDController",
+    "PIDController",
     "ParameterError",
     "RerunDisabledWarning",
+    "SaturationWarning",
+    "Sensor",
     "SimulationError",
+    "StateSpaceController",
     "TimeHistory",
     "controllers_of",
+    "from_controller",
     "identify_modes",
     "linearize",
     "load_model",

@@ -48,7 +48,7 @@ from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, NodeGener
 
 from .checks import nonnegative_number, positive_number, real_number
 from .errors import InputTypeError, ModelError, ParameterError, SaturationWarning
-from .realization import Realization, measurement_filter, pid
+from .realization import Realization, low_pass, pid
 
 #: the key under which the controllers of a system are listed in ``mbs.variables``
 REGISTRY_KEY = "exumodal.controllers"
@@ -459,6 +459,17 @@ class LinearController:
             )
 
 
+def saturated_controllers(mbs, coordinates, velocities, time):
+    """The controllers of ``mbs`` whose commanded forces exceed their saturation at one state (global ODE2 vectors)."""
+    saturated = []
+    for controller in controllers_of(mbs):
+        if controller.saturation is not None:
+            _, commanded = controller.forces(mbs, np.array([time]), np.asarray(coordinates)[None, :], np.asarray(velocities)[None, :])
+            if np.any(np.abs(commanded[0]) > controller.saturation):
+                saturated.append(controller)
+    return saturated
+
+
 class StateSpaceController(LinearController):
     """A linear MIMO controller x_c' = A x_c + B (r - y), u = C x_c + D (r - y) added to an Exudyn system.
 
@@ -578,7 +589,7 @@ class PIDController(LinearController):
         realization = pid(self.kp, self.ki, self.kd, self.derivative_filter, with_rate=ideal_derivative)
         sensors = [(sensed, "sensor")]
         if self.measurement_filter:
-            realization = realization.after(*measurement_filter(self.measurement_filter, with_rate=ideal_derivative))
+            realization = realization.after(*low_pass(self.measurement_filter, with_rate=ideal_derivative))
         elif ideal_derivative:
             sensors.append((Sensor(markers=sensed.markers, weights=sensed.weights, rate=True), "sensor"))
         if self.actuator_lag:

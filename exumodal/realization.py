@@ -97,7 +97,7 @@ def pid(kp, ki, kd, derivative_filter, with_rate):
     return Realization.on_error(np.diag(A).reshape(nz, nz), B_matrix, np.array(C, dtype=float).reshape(1, nz), D)
 
 
-def measurement_filter(time_constant, with_rate):
+def low_pass(time_constant, with_rate):
     """A first-order low-pass on one measurement y: w' = (y - w) / T, outputs w (and its rate (y - w) / T).
 
     Returns (A_f, B_f, C_f, D_f) for :meth:`Realization.after`.

@@ -27,8 +27,8 @@ import exumodal
 ARM = dict(lengths=(1.0, 0.8), masses=(2.0, 1.0), kp=(200.0, 80.0), kd=(10.0, 4.0), gravity=9.81)
 
 
-def build(mbs, *, lengths, masses, kp, kd, gravity):
-    """Add the arm to ``mbs``; returns the two links' angle markers."""
+def build(mbs, *, lengths, masses, kp, kd, gravity, absolute_pd=True):
+    """Add the arm to ``mbs``; returns the two links' angle markers. ``absolute_pd=False``: no controllers."""
     ground = mbs.AddObject(ObjectGround())
     previous, x = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=[0.0, 0.0, 0.0])), 0.0
     angles = []
@@ -40,7 +40,8 @@ def build(mbs, *, lengths, masses, kp, kd, gravity):
         mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[previous, start]))
         previous = mbs.AddMarker(MarkerBodyPosition(bodyNumber=body, localPosition=[length / 2, 0.0, 0.0]))
         angles.append(mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=2)))
-        exumodal.PDController(mbs, sensor=angles[-1], kp=gain, kd=damping)
+        if absolute_pd:
+            exumodal.PDController(mbs, sensor=angles[-1], kp=gain, kd=damping)
         x += length
     return angles
 

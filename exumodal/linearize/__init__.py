@@ -13,12 +13,14 @@ plumbing), :mod:`.operating_point` (states, consistent accelerations,
 equilibria), :mod:`.rotations` and :mod:`.charts` (independent coordinates).
 """
 
+import dataclasses
 import warnings
 
 import numpy as np
 
-from ..errors import NonEquilibriumWarning
-from .assembly import ExudynModel, assemble, coordinate_labels, global_index
+from ..controllers import saturated_controllers
+from ..errors import NonEquilibriumWarning, SaturationWarning
+from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, global_index
 from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
 from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state
 from .system import CoordinateLabel, LinearizedSystem
@@ -50,7 +52,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         with ``mbs.systemData.AddODE2LoadDependencies``). False: the classical
         mechanics-only analysis: exumodal's controllers and the state
         dependence of load user functions are left out, while passive loads
-        (gravity, follower forces) keep their stiffness.
+        (gravity, follower forces) keep their stiffness; the controllers'
+        states are removed (their rows and columns).
     at : str or tuple, optional
         The operating point: ``"initial"`` (default) the system's initial
         state; ``"static"`` the static equilibrium under the model's loads
@@ -98,6 +101,10 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     ClosedLoopWarning
         If a load user function's forces depend on the state in a way
         Exudyn's Jacobian does not see (undeclared dependencies).
+    SaturationWarning
+        If a controller saturates at the operating point: the linearization
+        takes every controller's unsaturated slope (saturation is for
+        transients only).
 
     Notes
     -----
@@ -155,6 +162,17 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             **common,
         )
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
+    for controller in saturated_controllers(mbs, coordinates, velocities, time):
+        warnings.warn(
+            f"linearize: controller {controller.name!r} saturates at the operating point: the linearization takes its "
+            "unsaturated slope, which the saturated system does not have there",
+            SaturationWarning,
+            stacklevel=2,
+        )
+    states = controller_state_mask(mbs, labels)
+    lin = dataclasses.replace(lin, controller_states=states)
+    if not include_controllers and states.any():
+        lin = lin.without_coordinates(states)  # with the controllers' matrices taken out, nothing else touches them
     if not equilibrium:
         at_rest = residuals[1] <= EQUILIBRIUM_TOLERANCE
         warnings.warn(

@@ -254,6 +254,12 @@ def controller_matrices(mbs):
     return K, D
 
 
+def controller_state_mask(mbs, labels):
+    """Per coordinate of ``labels``, whether it is a state of one of exumodal's controllers."""
+    nodes = {int(controller.states) for controller in controllers_of(mbs) if controller.states is not None}
+    return np.array([label.node in nodes for label in labels], dtype=bool)
+
+
 def constraint_objects(mbs):
     """The objects with reaction forces (constraints); refuses velocity-level (non-holonomic) ones."""
     reaction = exu.ComputeItemType.ReactionForces

@@ -8,6 +8,7 @@ import exudyn as exu
 import scipy.linalg
 
 from ..checks import real_number
+from ..controllers import controllers_of
 from ..errors import ClosedLoopWarning, InputTypeError, ModelError, ParameterError
 from .assembly import (
     CURRENT,
@@ -200,25 +201,28 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
         with initial_state(mbs, coordinates, velocities):
             accelerations, multipliers = _exudyn_accelerations(mbs, time)
-    K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
-    K_all, D_all = K, D
-    loads = user_function_loads(mbs)
-    if loads:
-        with without_load_user_functions(mbs, loads):
-            K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
-        unseen = include_controllers and check_loads and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
-        if unseen > _UNSEEN:
-            names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
-            warnings.warn(
-                f"linearize: the forces of load user function(s) {names} change with the state by "
-                f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
-                "out of the closed loop. Declare the coordinates a load reads after Assemble with "
-                "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
-                ClosedLoopWarning,
-                stacklevel=3,
-            )
-        if not include_controllers:
-            K, D, (error_K, error_D) = K_passive, D_passive, passive_errors
+    # a controller's saturation is nonlinear: its load user functions are left out of the Jacobians (the unsaturated slope)
+    saturation = [load for controller in controllers_of(mbs) for load in controller.saturation_loads]
+    with without_load_user_functions(mbs, saturation):
+        K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
+        K_all, D_all = K, D
+        loads = [load for load in user_function_loads(mbs) if load not in saturation]
+        if loads:
+            with without_load_user_functions(mbs, loads):
+                K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
+            unseen = include_controllers and check_loads and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
+            if unseen > _UNSEEN:
+                names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
+                warnings.warn(
+                    f"linearize: the forces of load user function(s) {names} change with the state by "
+                    f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
+                    "out of the closed loop. Declare the coordinates a load reads after Assemble with "
+                    "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
+                    ClosedLoopWarning,
+                    stacklevel=3,
+                )
+            if not include_controllers:
+                K, D, (error_K, error_D) = K_passive, D_passive, passive_errors
     if not include_controllers:
         K_controllers, D_controllers = controller_matrices(mbs)
         K, D = K - K_controllers, D - D_controllers

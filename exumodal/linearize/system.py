@@ -89,6 +89,9 @@ class LinearizedSystem:
         Relative accuracy of M, D, K (errors over their norms) where they come
         from numerical derivatives; default 0: exact up to round-off. Error
         bounds of the modes account for it.
+    controller_states : array_like of bool, optional
+        Per model coordinate, whether it is a controller state (massless, in
+        the controller's own units); default none.
     """
 
     M: np.ndarray
@@ -105,6 +108,7 @@ class LinearizedSystem:
     accelerations: np.ndarray = None
     is_equilibrium: bool = True
     uncertainty: float = 0.0
+    controller_states: np.ndarray = None
 
     def __post_init__(self):
         owner = "LinearizedSystem"
@@ -135,6 +139,47 @@ class LinearizedSystem:
         put("multipliers", frozen_array(owner, "multipliers", value, (value.size,)))
         put("is_equilibrium", bool(self.is_equilibrium))
         put("uncertainty", nonnegative_number(owner, "uncertainty", self.uncertainty))
+        mask = np.zeros(n_model, dtype=bool) if self.controller_states is None else np.array(self.controller_states, dtype=bool)
+        if mask.shape != (n_model,):
+            raise ParameterError(f"{owner}: controller_states must have one entry per model coordinate ({n_model}), got shape {mask.shape}")
+        mask.setflags(write=False)
+        put("controller_states", mask)
+
+    def without_coordinates(self, mask):
+        """The system without the model coordinates of ``mask`` (bool per model coordinate), which nothing else may touch.
+
+        Their rows and columns (and those of the coordinates of the
+        linearization they map to) must be zero but for M, D, K's own
+        diagonal blocks: removing them changes no other mode.
+        """
+        mask = np.asarray(mask, dtype=bool)
+        removed = {label for label, drop in zip(self.model_labels, mask) if drop}
+        keep_model = ~mask
+        keep = np.array([label not in removed for label in self.labels], dtype=bool)
+        pick = lambda A: A[np.ix_(keep, keep)]  # noqa: E731
+        return LinearizedSystem(
+            M=pick(self.M),
+            D=pick(self.D),
+            K=pick(self.K),
+            labels=[label for label, k in zip(self.labels, keep) if k],
+            coordinates=self.coordinates[keep_model],
+            velocities=self.velocities[keep_model],
+            accelerations=self.accelerations[keep_model],
+            time=self.time,
+            constraint_jacobian=self.constraint_jacobian[:, keep],
+            multipliers=self.multipliers,
+            to_model=self.to_model[np.ix_(keep_model, keep)],
+            model_labels=[label for label, k in zip(self.model_labels, keep_model) if k],
+            is_equilibrium=self.is_equilibrium,
+            uncertainty=self.uncertainty,
+            controller_states=self.controller_states[keep_model],
+        )
+
+    def to_statespace(self, *, inputs, outputs, name=None):
+        """This system as a ``control.StateSpace`` from forces to signals: see :func:`exumodal.control.to_statespace`."""
+        from ..control import to_statespace
+
+        return to_statespace(self, inputs=inputs, outputs=outputs, name=name)
 
     @property
     def size(self):
