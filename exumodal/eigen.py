@@ -25,6 +25,7 @@ import scipy.linalg
 from .checks import positive_integer
 from .errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
 from .linearize import LinearizedSystem, linearize
+from .participation import controller_participation
 from .results import ModalResult
 
 # |mu| above this (in the scaled problem, where finite eigenvalues are O(1)) is infinite
@@ -278,6 +279,7 @@ def solve_modes(lin, n_modes=None):
         condition_numbers=relative_conditions,
         error_bounds=bounds,
         is_equilibrium=lin.is_equilibrium,
+        controller_participation=controller_participation(lin, eigenvalues, shapes),
     )
 
 

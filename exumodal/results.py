@@ -78,6 +78,11 @@ class ModalResult(Frequencies):
     is_equilibrium : bool
         Whether the operating point was an equilibrium; if not, the (frozen)
         modes depend on the coordinates of the linearization.
+    controller_participation : numpy.ndarray or None
+        Per mode, the controller states' share of it in [0, 1], from the
+        modes' participation factors (:mod:`exumodal.participation`): near 0
+        a structural mode, near 1 a mode of the controllers (a slow
+        integrator); None without controller states.
     """
 
     eigenvalues: np.ndarray
@@ -88,6 +93,7 @@ class ModalResult(Frequencies):
     condition_numbers: np.ndarray = None
     error_bounds: np.ndarray = None
     is_equilibrium: bool = True
+    controller_participation: np.ndarray = None
 
     def __post_init__(self):
         for name in ("condition_numbers", "error_bounds"):
@@ -112,12 +118,15 @@ class ModalResult(Frequencies):
 
         Columns: mode number, kind, natural frequency f_n and damped frequency
         f_d [Hz], damping ratio zeta, Re and Im of lambda, backward error,
-        condition number and error bound of lambda; then the verdict on
-        stability and, away from an equilibrium, that the modes are frozen.
+        condition number and error bound of lambda, and with controller
+        states their share of the mode; then the verdict on stability and,
+        away from an equilibrium, that the modes are frozen.
         """
+        shares = self.controller_participation
         header = (
             f"{'mode':>4}  {'kind':<11}  {'f_n [Hz]':>12}  {'f_d [Hz]':>12}  {'zeta':>9}  {'Re lambda':>12}  "
             f"{'Im lambda':>12}  {'backward err':>12}  {'condition':>9}  {'error bound':>11}"
+            + ("" if shares is None else f"  {'controller':>10}")
         )
         rows = [header, "-" * len(header)]
         columns = zip(
@@ -134,6 +143,7 @@ class ModalResult(Frequencies):
             rows.append(
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
                 f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"
+                + ("" if shares is None else f"  {shares[number - 1]:>10.1%}")
             )
         if not self.is_equilibrium:
             rows.append("operating point NOT an equilibrium: frozen modes, which depend on the coordinates (see linearize)")
