@@ -29,9 +29,10 @@ controller is written as native items that compute the same forces:
   its Jacobian exactly. Its rows for the states read
   ``x_c' - A x_c + B y = B r``, its rows on the actuated coordinates add
   ``-W C x_c + W D y`` to the left-hand side (``W`` the actuators' weights);
-- ``LoadCoordinate`` items carry the reference terms ``B r`` and ``W D r``
-  (constants, or user functions of time only when the reference is a
-  callable).
+- the reference terms ``B r`` and ``W D r`` are the object's constant
+  ``forceVector``, or ``LoadCoordinate`` items with user functions of time
+  where the reference is a callable (a PD controller keeps its
+  ``LoadCoordinate`` at the actuator either way).
 
 Both enter Exudyn's own Jacobians, so the linearization differentiates the
 actual system. A saturation (transients only) is a Python load user function
@@ -247,7 +248,9 @@ class LinearController:
     feedback : exudyn.ObjectIndex
         The ``ObjectGenericODE2`` carrying the feedback.
     loads : tuple of exudyn.LoadIndex
-        The ``LoadCoordinate`` items of the reference terms.
+        The ``LoadCoordinate`` items of the reference terms where the
+        reference is a function of time (a constant one is the feedback
+        object's ``forceVector``; a PD controller's is always a load).
     saturation_loads : tuple of exudyn.LoadIndex
         The load user functions of the saturation (transients only).
     saturation : numpy.ndarray or None
@@ -255,6 +258,7 @@ class LinearController:
     """
 
     _prefix = "controller"
+    _reference_loads = False
 
     def _build(self, mbs, sensors, actuators, realization, reference, saturation, name):
         owner = type(self).__name__
@@ -300,6 +304,10 @@ class LinearController:
             self.states = None
         self._nodes = nodes + ([int(self.states)] if nz else [])
         n = size + nz
+        # the reference terms B r (state rows) and W D r (actuated rows): a constant one in the object's force vector,
+        # a function of time as a load per row that has one (a PD controller's always a load, as it ever was)
+        gains = np.vstack([W @ r.D_r, r.B_r])
+        in_object = not callable(self.reference) and not self._reference_loads
         K, D = np.zeros((n, n)), np.zeros((n, n))
         K[:size, :size], D[:size, :size] = W @ r.D_y @ C_q, W @ r.D_y @ C_v
         K[:size, size:] = -W @ r.C
@@ -312,16 +320,15 @@ class LinearController:
                 massMatrix=np.zeros((n, n)),
                 stiffnessMatrix=K,
                 dampingMatrix=D,
+                forceVector=gains @ np.array(self.reference) if in_object else np.zeros(n),
                 jacobianUserFunction=_zero_jacobian(n),
                 visualization=VObjectGenericODE2(show=False),
             )
         )
-        # the reference terms B r (state rows) and W D r (actuated rows), one load per row that has one
-        gains = np.vstack([W @ r.D_r, r.B_r])
         self.loads = tuple(
             mbs.AddLoad(LoadCoordinate(name=f"{self.name}_reference{row}", markerNumber=markers[row], **self._reference_load(gains[row])))
             for row in range(n)
-            if np.any(gains[row])
+            if np.any(gains[row]) and not in_object
         )
         self.saturation_loads = ()
         if self.saturation is not None:
@@ -683,6 +690,7 @@ class PDController(PIDController):
     """
 
     _prefix = "pd"
+    _reference_loads = True
 
     def __init__(self, mbs, *, sensor, actuator=None, kp, kd=0.0, reference=0.0, saturation=None, name=None):
         super().__init__(mbs, sensor=sensor, actuator=actuator, kp=kp, kd=kd, saturation=saturation, reference=reference, name=name)
