@@ -5,10 +5,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .eigen import modal_analysis
+from .eigen import solve_modes
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
-from .linearize import coordinate_labels
+from .linearize import coordinate_labels, linearize
 from .rerun import coordinate_names
 from .transient import TimeHistory, simulate
 
@@ -26,6 +26,10 @@ FREQUENCY_TOLERANCE = 1e-3
 DAMPING_TOLERANCE = 1e-3
 
 
+#: the reason of a predicted mode the transient does not excite (its verdict), see :func:`modal_excitation`
+NOT_EXCITED = "not excited"
+
+
 def _zeta(value):
     return -value.real / abs(value) + 0.0
 
@@ -36,12 +40,15 @@ class ModeComparison:
 
     ``modal`` is None for a mode the transient shows that the modal solve
     does not predict (``mode`` is then None too), ``identified`` None for a
-    predicted mode the transient does not show.
+    predicted mode the transient does not show; ``reason`` then says why
+    where it is known: not excited by the transient's state at the start of
+    the window (such a mode is not compared), or too slow for the window.
     """
 
     mode: int | None
     modal: complex | None
     identified: complex | None
+    reason: str | None = None
 
     @property
     def frequency_error(self):
@@ -60,6 +67,11 @@ class ModeComparison:
         return _zeta(self.identified) - _zeta(self.modal)
 
     @property
+    def is_excited(self):
+        """False for a predicted mode that the transient's start does not excite: no transient of it can show it."""
+        return not (self.reason or "").startswith(NOT_EXCITED)
+
+    @property
     def agrees(self):
         """Both present, frequency within :data:`FREQUENCY_TOLERANCE` (relative), zeta within :data:`DAMPING_TOLERANCE`."""
         if self.identified is None or self.modal is None:
@@ -72,7 +84,9 @@ class ModeComparison:
         if self.modal is None:
             return "UNPREDICTED: in the transient only"
         if self.identified is None:
-            return "MISSING: not in the transient"
+            if not self.is_excited:
+                return self.reason
+            return f"MISSING: {self.reason or 'not in the transient'}"
         return "agrees" if self.agrees else "DIFFERS"
 
 
@@ -118,12 +132,13 @@ class Verification:
     def agrees(self):
         """True if the transient confirms the modal solve: every comparison agrees.
 
-        Every predicted mode was identified from the transient, every mode the
-        transient shows was predicted, and each pair is within
-        :data:`FREQUENCY_TOLERANCE` and :data:`DAMPING_TOLERANCE`. With
-        nothing compared, nothing is confirmed.
+        Every predicted mode that the transient excites was identified from
+        it, every mode the transient shows was predicted, and each pair is
+        within :data:`FREQUENCY_TOLERANCE` and :data:`DAMPING_TOLERANCE`.
+        With nothing compared, nothing is confirmed.
         """
-        return bool(self.comparisons) and all(c.agrees for c in self.comparisons)
+        compared = [c for c in self.comparisons if c.is_excited]
+        return bool(compared) and all(c.agrees for c in compared)
 
     def table(self):
         """Return the comparison as a text table: one row per pair, predicted-only and transient-only mode."""
@@ -159,7 +174,32 @@ def _shown_modes(identified, step, window):
     return identified.eigenvalues[keep]
 
 
-def compare(modal, identified, step, window):
+def modal_excitation(modal, deviation, velocities, channels):
+    """Per mode, its velocity amplitude in ``channels`` at a state, relative to the largest mode's.
+
+    The state (``deviation`` of the coordinates from the operating point and
+    the ``velocities``, in the model's coordinates) is written as a sum of
+    the modes' states c_k [phi_k; lambda_k phi_k] (with the conjugates of
+    complex modes; least squares); mode k then moves the channels' velocities
+    with amplitude |c_k lambda_k| ||phi_k|| (twice that for a pair).
+    """
+    columns, owners = [], []
+    for k, (value, shape) in enumerate(zip(modal.eigenvalues, modal.shapes.T)):
+        for conjugate in ((False, True) if value.imag != 0 else (False,)):
+            v, phi = (np.conj(value), np.conj(shape)) if conjugate else (value, shape)
+            columns.append(np.concatenate([phi, v * phi]))
+            owners.append(k)
+    if not columns:
+        return np.zeros(0)
+    c = np.linalg.lstsq(np.array(columns).T, np.concatenate([deviation, velocities]).astype(complex), rcond=None)[0]
+    amplitude = np.zeros(len(modal))
+    for coefficient, k in zip(c, owners):
+        amplitude[k] += abs(coefficient * modal.eigenvalues[k]) * np.linalg.norm(modal.shapes[channels, k])
+    largest = amplitude.max()
+    return amplitude / largest if largest > 0 else amplitude
+
+
+def compare(modal, identified, step, window, excitation=None):
     """Pair the modal modes the step resolves with the modes the transient shows.
 
     Parameters
@@ -174,6 +214,10 @@ def compare(modal, identified, step, window):
     window : float
         Length of the identification window [s]: a pole that changes by less
         than a tenth over it is a drift (a free body's motion), not a mode.
+    excitation : numpy.ndarray, optional
+        Per modal mode, its amplitude in the transient relative to the
+        largest (:func:`modal_excitation`): a missing mode below 1e-6 is
+        not excited, and not compared.
 
     Returns
     -------
@@ -193,9 +237,22 @@ def compare(modal, identified, step, window):
         pairs = [(i, j) for i, j in zip(*scipy.optimize.linear_sum_assignment(distance)) if distance[i, j] <= _PAIRING]
     paired_modal, paired_shown = {i for i, _ in pairs}, {j for _, j in pairs}
     comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=shown[j]) for i, j in pairs]
-    comparisons += [ModeComparison(mode=number, modal=value, identified=None) for i, (number, value) in enumerate(predicted) if i not in paired_modal]
+    comparisons += [
+        ModeComparison(mode=number, modal=value, identified=None, reason=_missing_reason(value, window, None if excitation is None else excitation[number - 1]))
+        for i, (number, value) in enumerate(predicted)
+        if i not in paired_modal
+    ]
     comparisons += [ModeComparison(mode=None, modal=None, identified=value) for j, value in enumerate(shown) if j not in paired_shown]
     return tuple(sorted(comparisons, key=lambda c: abs(c.modal if c.modal is not None else c.identified)))
+
+
+def _missing_reason(value, window, excitation):
+    """Why a predicted mode may be missing from the transient, where that is known."""
+    if excitation is not None and excitation < _EXCITED:
+        return f"{NOT_EXCITED}: its amplitude at the window's start is {excitation:.1e} of the largest mode's"
+    if abs(value) * window < _DRIFT:
+        return f"too slow for the window: |lambda| T = {abs(value) * window:.2g} < {_DRIFT:g} (a longer run shows it)"
+    return None
 
 
 def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at="static", t_start=None, channels=None, **simulate_kwargs):
@@ -234,7 +291,8 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
     ModelError
         If the transient does not move.
     """
-    modal = modal_analysis(mbs, at=at)
+    lin = linearize(mbs, at=at)
+    modal = solve_modes(lin)
     if channels is not None:  # before the run: a wrong name is told at once
         column = TimeHistory.columns_of(coordinate_labels(mbs), coordinate_names(mbs))
         for label in channels:
@@ -250,5 +308,8 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
         window = slice(None) if t_start is None else history.time >= t_start
         period = zero_crossing_period(history.time[window], history.velocities[window][:, columns][:, strongest])
     window = history.time[-1] - (history.time[0] if t_start is None else t_start)
-    comparisons = compare(modal, identified, step, window)
+    start = 0 if t_start is None else int(np.searchsorted(history.time, t_start))
+    channel_columns = np.arange(len(history.labels))[columns]
+    excitation = modal_excitation(modal, history.coordinates[start] - lin.coordinates, history.velocities[start] - lin.velocities, channel_columns)
+    comparisons = compare(modal, identified, step, window, excitation)
     return Verification(modal=modal, identified=identified, history=history, comparisons=comparisons, period=period)

@@ -151,3 +151,41 @@ def test_a_failure_in_the_first_step_is_a_simulation_error(mbs):
     with pytest.raises(exumodal.SimulationError, match="the sensor is not connected") as failure:
         exumodal.simulate(mbs, 1.0)
     assert failure.value.time == pytest.approx(0.0, abs=1e-3)
+
+
+def pi_controlled_mass(mbs, force, kp=44.0, ki=50.0, kd=4.8):
+    """The issue's PI(D) example, a mass on a spring (k = 100) held by a PID (its integrator mode at -0.351 1/s)."""
+    handles = one_dof.build(mbs, k=100.0, force=force)
+    return exumodal.PIDController(mbs, sensor=handles.marker, kp=kp, ki=ki, kd=kd)
+
+
+def test_integrator_mode_is_identified(mbs):
+    """The step response of the PI(D) example shows the slow integrator mode and the oscillation: both agree."""
+    pi_controlled_mass(mbs, force=10.0)
+    run = verify(mbs, 10.0)
+    assert run.agrees and len(run.comparisons) == 2
+    integrator = run.comparisons[0]
+    assert integrator.modal.imag == 0 and abs(integrator.frequency_error) <= 1e-6
+    assert run.modal.controller_participation[0] > 0.9  # the controller's mode
+
+
+def test_a_mode_the_start_does_not_excite_is_reported_with_its_reason(mbs):
+    """Two PI-held masses, only the first loaded: the second starts at its equilibrium and stays there, so its
+    integrator and oscillation are not excited (amplitude 0 at the start): reported so, and not held against the run."""
+    pi_controlled_mass(mbs, force=10.0)
+    pi_controlled_mass(mbs, force=0.0, kp=20.0, ki=15.0, kd=2.0)
+    run = verify(mbs, 10.0)
+    unexcited = [c for c in run.comparisons if not c.is_excited]
+    assert len(unexcited) == 2 and all(c.identified is None for c in unexcited)
+    assert all(c.verdict.startswith("not excited: its amplitude at the window's start is") for c in unexcited)
+    assert run.agrees
+    assert "not excited" in run.table()
+
+
+def test_an_integrator_too_slow_for_the_window_is_missing_with_its_reason(mbs):
+    """A quarter second shows the oscillation but not the integrator (|lambda| T = 0.088): MISSING, and why."""
+    pi_controlled_mass(mbs, force=10.0)
+    run = verify(mbs, 0.25)
+    (slow,) = [c for c in run.comparisons if c.identified is None]
+    assert slow.verdict == "MISSING: too slow for the window: |lambda| T = 0.088 < 0.1 (a longer run shows it)"
+    assert not run.agrees
