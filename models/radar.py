@@ -1,4 +1,4 @@
-"""A satellite-tracking radar: a dish on an elevation-over-azimuth mount on a flexible mast, PD servos on both axes.
+"""A satellite-tracking radar: a dish on an elevation-over-azimuth mount on a flexible mast, PD (or PID) servos on both axes.
 
 Model
 -----
@@ -72,7 +72,7 @@ from exudyn.itemInterface import (
 )
 
 from exumodal.checks import nonnegative_number, positive_number, real_number
-from exumodal.controllers import PDController
+from exumodal.controllers import PDController, PIDController
 from exumodal.errors import InputTypeError, ParameterError
 from exumodal.linearize import CoordinateLabel
 from exumodal.rerun.scene import LINK_GRAPHICS_KEY
@@ -108,7 +108,7 @@ class Radar:
     dish : int
         A ``MarkerKinematicTreeRigid`` at the dish's centre (on the elevation
         axis), in the dish's frame: its boresight is the frame's y axis.
-    azimuth_controller, elevation_controller : PDController
+    azimuth_controller, elevation_controller : PDController or PIDController
         The servos, named ``"azimuth"`` and ``"elevation"``.
     """
 
@@ -118,8 +118,8 @@ class Radar:
     markers: tuple
     springs: tuple
     dish: int
-    azimuth_controller: PDController
-    elevation_controller: PDController
+    azimuth_controller: PIDController
+    elevation_controller: PIDController
 
     def coordinate(self, name):
         """The node's local index of coordinate ``name`` (one of :attr:`coordinate_names`)."""
@@ -212,6 +212,9 @@ def build(
     azimuth_kd=3.8e3,
     elevation_kp=1.8e4,
     elevation_kd=2.3e3,
+    azimuth_ki=0.0,
+    elevation_ki=0.0,
+    derivative_filter=0.0,
     azimuth_reference=0.0,
     elevation_reference=math.pi / 4,
     azimuth=None,
@@ -267,6 +270,14 @@ def build(
         PD gains of the servos [N m/rad], [N m s/rad]: the torque
         ``kp (angle_ref - angle) + kd (rate_ref - rate)`` on the joint.
         Negative gains are allowed (positive feedback).
+    azimuth_ki, elevation_ki : float
+        Integral gains [N m/(rad s)], default 0.
+    derivative_filter : float
+        Time constant of the servos' derivative filter [s], >= 0: the
+        derivative term kd s / (1 + derivative_filter s); default 0 (ideal).
+        With an integral gain or a filter the servos are
+        :class:`exumodal.PIDController` (with controller states), else
+        :class:`exumodal.PDController`.
     azimuth_reference, elevation_reference : float or callable
         Constant pointing angle [rad] or ``t -> (angle, rate)``, e.g. the
         methods of a :class:`SatellitePass`.
@@ -311,8 +322,11 @@ def build(
             ("azimuth_kd", azimuth_kd),
             ("elevation_kp", elevation_kp),
             ("elevation_kd", elevation_kd),
+            ("azimuth_ki", azimuth_ki),
+            ("elevation_ki", elevation_ki),
         )
     }
+    derivative_filter = nonnegative_number(owner, "derivative_filter", derivative_filter)
     azimuth_reference = _reference(owner, "azimuth_reference", azimuth_reference)
     elevation_reference = _reference(owner, "elevation_reference", elevation_reference)
     initial = {
@@ -394,17 +408,14 @@ def build(
         )
         for name, stiffness, damping in supports
     )
-    controllers = {
-        axis: PDController(
-            mbs,
-            sensor=markers[names.index(axis)],
-            kp=gains[f"{axis}_kp"],
-            kd=gains[f"{axis}_kd"],
-            reference=reference,
-            name=axis,
-        )
-        for axis, reference in (("azimuth", azimuth_reference), ("elevation", elevation_reference))
-    }
+    pid = bool(gains["azimuth_ki"] or gains["elevation_ki"] or derivative_filter)
+    controllers = {}
+    for axis, reference in (("azimuth", azimuth_reference), ("elevation", elevation_reference)):
+        servo = dict(sensor=markers[names.index(axis)], kp=gains[f"{axis}_kp"], kd=gains[f"{axis}_kd"], reference=reference, name=axis)
+        if pid:
+            controllers[axis] = PIDController(mbs, ki=gains[f"{axis}_ki"], derivative_filter=derivative_filter, **servo)
+        else:
+            controllers[axis] = PDController(mbs, **servo)
     return Radar(
         node=int(node),
         tree=int(tree),

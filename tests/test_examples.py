@@ -5,6 +5,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from helpers import chain_matrices, companion_eigenvalues, upper_half
 from numpy.testing import assert_allclose
 
@@ -22,7 +23,7 @@ def load_example(name):
 
 def test_every_example_has_a_test():
     # flexible_arm and radar are tested in test_flexible_arm.py and test_radar.py
-    assert {path.stem for path in EXAMPLES.glob("*.py")} == {"active_mass", "two_mass_noncollocated", "flexible_arm", "radar"}
+    assert {path.stem for path in EXAMPLES.glob("*.py")} == {"active_mass", "two_mass_noncollocated", "flexible_arm", "radar", "radar_pid_tuning"}
 
 
 def test_active_mass(capsys):
@@ -42,3 +43,15 @@ def test_two_mass_noncollocated(mbs):
     result = exumodal.modal_analysis(mbs, at="static")
     assert_allclose(result.eigenvalues, upper_half(companion_eigenvalues(M, D, K)), rtol=1e-10)
     assert result.is_stable and np.all(result.eigenvalues.real < 0)
+
+
+def test_radar_pid_tuning(capsys):
+    """The radar's PID servos (python-control's design) in the Exudyn model: its closed-loop modes are the poles of
+    control.feedback of its exported open loop and the two PIDs as python-control realizes them (1e-10); the design's
+    integrator pole (rigid axis, a = 2 1/s) moves little in the coupled model."""
+    pytest.importorskip("control")
+    closed_loop, expected, mismatch = load_example("radar_pid_tuning").main()
+    assert mismatch <= 1e-10
+    assert len(closed_loop) == len(expected) == 8  # 4 mechanical coordinates, 2 states per servo, none lost
+    assert np.min(np.abs(closed_loop.eigenvalues + 2.0)) < 0.05
+    assert closed_loop.is_stable and "controller" in capsys.readouterr().out
