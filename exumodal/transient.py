@@ -19,7 +19,7 @@ from .controllers import controllers_of
 from .eigen import solve_modes
 from .errors import InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
 from .linearize import coordinate_labels, linearize
-from .linearize.operating_point import consistent_initial_state
+from .linearize.operating_point import consistent_initial_state, initial_first_order_rates
 from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_stream, rerun_enabled
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)
@@ -385,6 +385,8 @@ def simulate(
     the run then starts from consistent ones, and from the velocities of the
     massless coordinates that their rows demand (a controller state's rate
     x_c' = A x_c + B e), whatever the initial velocities there were.
+    First-order (ODE1) coordinates start at their rates x' = f1 likewise;
+    they are not recorded (the history has the ODE2 coordinates).
     """
     owner = "simulate"
     t_end, step = positive_number(owner, "t_end", t_end), positive_number(owner, "step", step)
@@ -414,6 +416,7 @@ def simulate(
         stream = recording if recording is not None and rerun_enabled(owner) else None
     initial = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)
     initial_accelerations = mbs.systemData.GetODE2Coordinates_tt(configuration=exu.ConfigurationType.Initial)
+    initial_rates = mbs.systemData.GetODE1Coordinates_t(configuration=exu.ConfigurationType.Initial)  # not in GetSystemState
     failure = cause = None
     try:
         consistent = consistent_initial_state(mbs)
@@ -421,6 +424,9 @@ def simulate(
             mbs.systemData.SetODE2Coordinates_t(consistent[0], exu.ConfigurationType.Initial)
             mbs.systemData.SetODE2Coordinates_tt(consistent[1], exu.ConfigurationType.Initial)
             solver_settings.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
+        rates = initial_first_order_rates(mbs)
+        if rates is not None:  # first-order (ODE1) coordinates start at their consistent rates
+            mbs.systemData.SetODE1Coordinates_t(rates, exu.ConfigurationType.Initial)
         log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
         recorder = _Recorder(mbs, sensors, steps)
         bar = _progress_bar(owner, progress, steps, t_end)
@@ -456,6 +462,7 @@ def simulate(
             bar.close()
         mbs.systemData.SetSystemState(systemStateList=initial, configuration=exu.ConfigurationType.Initial)
         mbs.systemData.SetODE2Coordinates_tt(coordinates=initial_accelerations, configuration=exu.ConfigurationType.Initial)
+        mbs.systemData.SetODE1Coordinates_t(initial_rates, exu.ConfigurationType.Initial)
         if rrd is not None and stream is not None:
             stream.disconnect()  # flushes and writes the footer: the file is complete, also after a failure
     if failure is not None:

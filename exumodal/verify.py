@@ -42,7 +42,7 @@ class ModeComparison:
     does not predict (``mode`` is then None too), ``identified`` None for a
     predicted mode the transient does not show; ``reason`` then says why
     where it is known: not excited by the transient's state at the start of
-    the window (such a mode is not compared), or too slow for the window.
+    the window, or too slow for the window.
     """
 
     mode: int | None
@@ -68,7 +68,7 @@ class ModeComparison:
 
     @property
     def is_excited(self):
-        """False for a predicted mode that the transient's start does not excite: no transient of it can show it."""
+        """False for a predicted mode that the transient's start does not excite: this transient cannot show it."""
         return not (self.reason or "").startswith(NOT_EXCITED)
 
     @property
@@ -84,8 +84,6 @@ class ModeComparison:
         if self.modal is None:
             return "UNPREDICTED: in the transient only"
         if self.identified is None:
-            if not self.is_excited:
-                return self.reason
             return f"MISSING: {self.reason or 'not in the transient'}"
         return "agrees" if self.agrees else "DIFFERS"
 
@@ -132,13 +130,13 @@ class Verification:
     def agrees(self):
         """True if the transient confirms the modal solve: every comparison agrees.
 
-        Every predicted mode that the transient excites was identified from
-        it, every mode the transient shows was predicted, and each pair is
-        within :data:`FREQUENCY_TOLERANCE` and :data:`DAMPING_TOLERANCE`.
-        With nothing compared, nothing is confirmed.
+        Every predicted mode was identified from the transient, every mode the
+        transient shows was predicted, and each pair is within
+        :data:`FREQUENCY_TOLERANCE` and :data:`DAMPING_TOLERANCE`. With
+        nothing compared, nothing is confirmed: nor is a mode the transient
+        does not excite (its row says so).
         """
-        compared = [c for c in self.comparisons if c.is_excited]
-        return bool(compared) and all(c.agrees for c in compared)
+        return bool(self.comparisons) and all(c.agrees for c in self.comparisons)
 
     def table(self):
         """Return the comparison as a text table: one row per pair, predicted-only and transient-only mode."""
@@ -217,7 +215,7 @@ def compare(modal, identified, step, window, excitation=None):
     excitation : numpy.ndarray, optional
         Per modal mode, its amplitude in the transient relative to the
         largest (:func:`modal_excitation`): a missing mode below 1e-6 is
-        not excited, and not compared.
+        reported as not excited.
 
     Returns
     -------

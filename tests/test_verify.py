@@ -171,14 +171,14 @@ def test_integrator_mode_is_identified(mbs):
 
 def test_a_mode_the_start_does_not_excite_is_reported_with_its_reason(mbs):
     """Two PI-held masses, only the first loaded: the second starts at its equilibrium and stays there, so its
-    integrator and oscillation are not excited (amplitude 0 at the start): reported so, and not held against the run."""
+    integrator and oscillation are not excited (amplitude 0 at the start): reported so, and not confirmed."""
     pi_controlled_mass(mbs, force=10.0)
     pi_controlled_mass(mbs, force=0.0, kp=20.0, ki=15.0, kd=2.0)
     run = verify(mbs, 10.0)
     unexcited = [c for c in run.comparisons if not c.is_excited]
     assert len(unexcited) == 2 and all(c.identified is None for c in unexcited)
-    assert all(c.verdict.startswith("not excited: its amplitude at the window's start is") for c in unexcited)
-    assert run.agrees
+    assert all(c.verdict.startswith("MISSING: not excited: its amplitude at the window's start is") for c in unexcited)
+    assert all(c.agrees for c in run.comparisons if c.is_excited) and not run.agrees
     assert "not excited" in run.table()
 
 

@@ -19,10 +19,10 @@ import warnings
 import numpy as np
 
 from ..controllers import saturated_controllers
-from ..errors import NonEquilibriumWarning, SaturationWarning
-from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, global_index
+from ..errors import ModelError, NonEquilibriumWarning, SaturationWarning
+from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order
 from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
-from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state
+from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, requested_state, with_first_order
 from .system import CoordinateLabel, LinearizedSystem
 
 def relative_uncertainty(M, D, K, errors):
@@ -87,8 +87,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     Raises
     ------
     ModelError
-        If the system cannot be assembled, has first-order (ODE1)
-        coordinates, or has no static equilibrium for ``at="static"``.
+        If the system cannot be assembled, or has no static equilibrium for
+        ``at="static"``; with first-order (ODE1) coordinates, for
+        ``at="static"`` and where independent coordinates are needed.
     ParameterError
         If ``independent`` names coordinates that do not exist or do not
         determine the others.
@@ -108,6 +109,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
 
     Notes
     -----
+    First-order (ODE1) coordinates x of the model's own items (an
+    ``ObjectGenericODE1``, e.g. a hydraulic actuator coupled through user
+    functions), x' = f1(q, q', x, t), follow the ODE2 coordinates as massless
+    rows of the same problem: M = 0, D = I and -df1/dq', K = -df1/dx and
+    -df1/dq, and -df2/dx in the ODE2 rows, all by central differences of
+    Exudyn's residuals; their ``velocities`` are the rates f1 (0 at an
+    equilibrium) and ``accelerations`` 0. ``at`` then takes the ODE1
+    coordinates after the ODE2 ones (else the initial ones).
+
     At an equilibrium the modes do not depend on the coordinates: the
     equations are written in the model's coordinates, with the constraints
     in ``constraint_jacobian``. Away from it the frozen modes do, and
@@ -118,8 +128,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     restored afterwards.
     """
     assemble(mbs)
-    coordinates, velocities, time = requested_state(mbs, at, static_settings)
-    state = evaluate(mbs, coordinates, velocities, time, include_controllers)
+    coordinates, velocities, time, first_order = requested_state(mbs, at, static_settings)
+    with initial_first_order(mbs, first_order):
+        state = evaluate(mbs, coordinates, velocities, time, include_controllers)
     labels = coordinate_labels(mbs)
     charts = NodeCharts(mbs, coordinates, velocities)
     residuals = equilibrium_residuals(state, charts.length)
@@ -133,7 +144,23 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         is_equilibrium=equilibrium,
     )
 
-    if independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.G.shape[0]):
+    model_coordinates = independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.G.shape[0])
+    if state.first_order is not None:
+        if not model_coordinates:
+            raise ModelError(
+                "linearize: first-order (ODE1) coordinates are linearized in the model's coordinates only: not with "
+                "independent=, 3-D rigid bodies, or constraints away from an equilibrium"
+            )
+        M, D, K, G = with_first_order(state.M, state.D, state.K + state.K_constraints, state.G, state.first_order)
+        labels = labels + first_order_labels(mbs)
+        common.update(
+            coordinates=np.concatenate([coordinates, state.first_order.coordinates]),
+            velocities=np.concatenate([velocities, state.first_order.rates]),
+            accelerations=np.concatenate([state.accelerations, np.zeros(len(first_order))]),
+        )
+        lin = LinearizedSystem(M=M, D=D, K=K, labels=labels, constraint_jacobian=G, uncertainty=relative_uncertainty(M, D, K, state.errors), **common)
+        written_in = "the model's coordinates"
+    elif model_coordinates:
         lin = LinearizedSystem(
             M=state.M,
             D=state.D,

@@ -74,6 +74,78 @@ def assemble(mbs, owner="linearize"):
 
 
 @contextmanager
+def quiet_console(active=True):
+    """Exudyn's console output off for the block where ``active``, then as it was: its solvers warn at every start
+    that first-order (ODE1) equations are untested, which exumodal's evaluations need not repeat."""
+    saved = exu.config.printToConsole
+    if active:
+        exu.config.printToConsole = False
+    try:
+        yield
+    finally:
+        exu.config.printToConsole = saved
+
+
+@contextmanager
+def initial_first_order(mbs, coordinates):
+    """Make ``coordinates`` the initial first-order (ODE1) coordinates for the block, then restore them."""
+    state = mbs.systemData
+    if not state.ODE1Size():
+        yield
+        return
+    saved = np.array(state.GetODE1Coordinates(INITIAL))
+    state.SetODE1Coordinates(np.asarray(coordinates, dtype=float), INITIAL)
+    try:
+        yield
+    finally:
+        state.SetODE1Coordinates(saved, INITIAL)
+
+
+def first_order_labels(mbs):
+    """The :class:`CoordinateLabel` of every first-order (ODE1) coordinate of an assembled system, in Exudyn's order."""
+    labels = {}
+    for node in range(mbs.systemData.NumberOfNodes()):
+        for local, index in enumerate(mbs.systemData.GetNodeLTGODE1(node)):
+            labels[int(index)] = CoordinateLabel(node, local)
+    return tuple(labels[i] for i in range(len(labels)))
+
+
+def first_order_couplings(mbs, coordinates, velocities, time, relative_step=1e-6):
+    """How the first-order (ODE1) coordinates x couple, by central differences of Exudyn's residuals.
+
+    Exudyn's Jacobians of ODE1 right-hand sides are zeros (an empty stub in
+    1.13), and no native item couples x to ODE2 coordinates, so these come
+    from the forces f2 (ODE2) and the rates f1 (x' = f1) that Exudyn computes
+    with the state changed: returns f1 at the state, df2/dx, df1/dq,
+    df1/dq' and df1/dx, at the initial first-order coordinates.
+    """
+    with ExudynModel(mbs, first_order=True) as model:
+        first_order = np.array(mbs.systemData.GetODE1Coordinates(INITIAL))
+        state = [np.asarray(coordinates, dtype=float), np.asarray(velocities, dtype=float), first_order]
+
+        def evaluate(values):
+            model.set_state(values[0], values[1], time)
+            model.set_first_order(values[2])
+            return model.forces(), model.first_order_rates()
+
+        forces, rates = evaluate(state)
+        derivatives = [[], [], []]  # per group perturbed: (df2, df1) columns
+        for group, values in enumerate(state):
+            for column in range(len(values)):
+                step = relative_step * max(1.0, abs(values[column]))
+                pair = []
+                for sign in (1.0, -1.0):
+                    perturbed = [v.copy() for v in state]
+                    perturbed[group][column] += sign * step
+                    pair.append(evaluate(perturbed))
+                derivatives[group].append([(plus - minus) / (2.0 * step) for plus, minus in zip(*pair)])
+        evaluate(state)
+    columns = lambda group, part, rows: np.array([d[part] for d in derivatives[group]]).T.reshape(rows, -1)  # noqa: E731
+    n2, n1 = len(forces), len(rates)
+    return rates, columns(2, 0, n2), columns(0, 1, n1), columns(1, 1, n1), columns(2, 1, n1)
+
+
+@contextmanager
 def initial_state(mbs, coordinates, velocities):
     """Make (coordinates, velocities) the system's initial state for the block, then restore it."""
     state = mbs.systemData
@@ -112,12 +184,15 @@ class ExudynModel:
     that the evaluations (forces, mass matrix, Jacobians, constraints) refer to.
     """
 
-    def __init__(self, mbs, numerical_step=None):
+    def __init__(self, mbs, numerical_step=None, first_order=False):
         self.mbs = mbs
         self._settings = quiet_settings()
         if numerical_step is not None:
             self._settings.staticSolver.newton.numericalDifferentiation.relativeEpsilon = numerical_step
-        self._solver = exu.MainSolverStatic()
+        # Exudyn's static solver cannot evaluate first-order right-hand sides; its implicit one can (started without
+        # its initial-acceleration solve, which a singular mass matrix fails)
+        self._settings.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
+        self._solver = exu.MainSolverImplicitSecondOrder() if first_order else exu.MainSolverStatic()
 
     def __enter__(self):
         state = self.mbs.systemData
@@ -127,23 +202,37 @@ class ExudynModel:
         ]
         self._saved_time = state.GetTime(CURRENT)
         self._saved_multipliers = np.array(state.GetAECoordinates(CURRENT))
-        self._solver.InitializeSolver(self.mbs, self._settings)
+        self.n_first_order = state.ODE1Size()
+        if self.n_first_order:  # evaluated at the initial first-order coordinates (see initial_first_order)
+            self._saved_first_order = np.array(state.GetODE1Coordinates(CURRENT))
+            state.SetODE1Coordinates(state.GetODE1Coordinates(INITIAL), CURRENT)
+        with quiet_console(self.n_first_order):
+            self._solver.InitializeSolver(self.mbs, self._settings)
         self.n = self._solver.GetODE2size()
         self.n_constraints = self._solver.GetAEsize()
-        if self._solver.GetODE1size():
-            self.__exit__(None, None, None)
-            raise ModelError("linearize: systems with ODE1 (first-order) coordinates are not supported")
         return self
 
     def __exit__(self, *exception):
-        self._solver.FinalizeSolver(self.mbs, self._settings)
+        with quiet_console(self.n_first_order):
+            self._solver.FinalizeSolver(self.mbs, self._settings)
         state = self.mbs.systemData
         for config, (coordinates, velocities) in zip((INITIAL, CURRENT), self._saved):
             state.SetODE2Coordinates(coordinates, config)
             state.SetODE2Coordinates_t(velocities, config)
+        if self.n_first_order:
+            state.SetODE1Coordinates(self._saved_first_order, CURRENT)
         state.SetTime(self._saved_time, CURRENT)
         state.SetAECoordinates(self._saved_multipliers, CURRENT)
         return False
+
+    def set_first_order(self, coordinates):
+        """Change only the current first-order (ODE1) coordinates."""
+        self.mbs.systemData.SetODE1Coordinates(np.asarray(coordinates, dtype=float), CURRENT)
+
+    def first_order_rates(self):
+        """The right-hand side f1 of x' = f1(q, q', x, t) of the first-order coordinates (``first_order=True`` only)."""
+        self._solver.ComputeODE1RHS(self.mbs)
+        return self._solver.GetSystemResidual()[self.n : self.n + self.n_first_order].copy()
 
     def set_state(self, coordinates, velocities, time):
         """Make (coordinates, velocities, time) the current configuration."""

@@ -15,6 +15,8 @@ from .assembly import (
     INITIAL,
     ExudynModel,
     assemble,
+    first_order_couplings,
+    quiet_console,
     constraint_stiffness,
     controller_matrices,
     copy_settings,
@@ -39,6 +41,17 @@ _UNSEEN = 1e-3
 _EPS = np.finfo(float).eps
 
 
+class FirstOrder(NamedTuple):
+    """The first-order (ODE1) coordinates x at a state, their rates f1 (x' = f1) and couplings (see first_order_couplings)."""
+
+    coordinates: np.ndarray
+    rates: np.ndarray
+    forces_by_x: np.ndarray
+    rates_by_q: np.ndarray
+    rates_by_v: np.ndarray
+    rates_by_x: np.ndarray
+
+
 class State(NamedTuple):
     """An Exudyn system evaluated at one state: Exudyn's matrices, forces, consistent accelerations.
 
@@ -59,28 +72,42 @@ class State(NamedTuple):
     accelerations: np.ndarray
     multipliers: np.ndarray
     errors: tuple
+    first_order: FirstOrder = None
 
 
 def requested_state(mbs, at, static_settings=None):
-    """(coordinates, velocities, time) of ``at``: "initial", "static" or (coordinates, velocities[, time])."""
+    """(coordinates, velocities, time, first-order coordinates) of ``at``: "initial", "static" or (coordinates, velocities[, time]).
+
+    The first-order (ODE1) coordinates are the initial ones, or follow the
+    ODE2 coordinates in ``at``'s coordinates.
+    """
     state = mbs.systemData
-    n = state.ODE2Size()
+    n, n_first = state.ODE2Size(), state.ODE1Size()
+    first_order = np.array(state.GetODE1Coordinates(INITIAL)) if n_first else np.zeros(0)
     if isinstance(at, str):
         if at == "initial":
-            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0
+            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0, first_order
         if at == "static":
+            if n_first:
+                raise ModelError(
+                    "linearize: at='static' needs Exudyn's static solver, which does not solve first-order (ODE1) "
+                    "coordinates: give the equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
+                )
             coordinates, time = static_equilibrium(mbs, static_settings)
-            return coordinates, np.zeros(n), time
+            return coordinates, np.zeros(n), time, first_order
         raise ParameterError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}")
     try:
         coordinates, velocities, *rest = at
     except (TypeError, ValueError) as error:
         raise InputTypeError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}") from error
     time = real_number("linearize", "at time", rest[0]) if rest else 0.0
+    if n_first and np.size(coordinates) == n + n_first:
+        coordinates, first_order = np.asarray(coordinates, dtype=float)[:n], np.array(frozen_array("linearize", "at coordinates", coordinates, (n + n_first,)))[n:]
     return (
         np.array(frozen_array("linearize", "at coordinates", coordinates, (n,))),
         np.array(frozen_array("linearize", "at velocities", velocities, (n,))),
         time,
+        first_order,
     )
 
 
@@ -179,6 +206,20 @@ def consistent_initial_state(mbs, time=0.0):
     return velocities, accelerations
 
 
+def initial_first_order_rates(mbs, time=0.0):
+    """The rates x' = f1 of the first-order (ODE1) coordinates at the system's initial state (None without any).
+
+    Exudyn's implicit solver starts from the initial rates it is given (zero
+    unless set), where the trapezoidal rule needs the consistent ones.
+    """
+    data = mbs.systemData
+    if not data.ODE1Size():
+        return None
+    with ExudynModel(mbs, first_order=True) as model:
+        model.set_state(data.GetODE2Coordinates(INITIAL), data.GetODE2Coordinates_t(INITIAL), time)
+        return model.first_order_rates()
+
+
 def _negligible(accelerations, M, K, length):
     """True if the accelerations are round-off of the model's scale omega^2 L (omega^2 = ||K|| / ||M||)."""
     norm_M = np.linalg.norm(M)
@@ -199,7 +240,7 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
         model.set_state(coordinates, velocities, time)
         massless = massless_coordinates(model.mass_matrix()).any()
     if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
-        with initial_state(mbs, coordinates, velocities):
+        with initial_state(mbs, coordinates, velocities), quiet_console(mbs.systemData.ODE1Size()):
             accelerations, multipliers = _exudyn_accelerations(mbs, time)
     # a controller's saturation is nonlinear: its load user functions are left out of the Jacobians (the unsaturated slope)
     saturation = [load for controller in controllers_of(mbs) for load in controller.saturation_loads]
@@ -242,7 +283,29 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
             inertia = inertia_stiffness(model, coordinates, accelerations)
             K = K + inertia
             error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(inertia)
-    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K))
+    first_order = None
+    if mbs.systemData.ODE1Size():
+        x = np.array(mbs.systemData.GetODE1Coordinates(INITIAL))
+        first_order = FirstOrder(x, *first_order_couplings(mbs, coordinates, velocities, time))
+        error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(first_order.forces_by_x)
+    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K), first_order)
+
+
+def with_first_order(M, D, K, G, first):
+    """M, D, K, G of the ODE2 coordinates q and first-order ones x (x' = f1) together, x as massless rows.
+
+    Linearized, x' - df1/dq q - df1/dq' q' - df1/dx x = 0 and the ODE2 rows
+    gain -df2/dx x: M = diag(M, 0), D = [[D, 0], [-df1/dq', I]],
+    K = [[K, -df2/dx], [-df1/dq, -df1/dx]]; the constraints do not act on x.
+    """
+    n1 = len(first.rates)
+    zeros = np.zeros((M.shape[0], n1))
+    return (
+        np.block([[M, zeros], [zeros.T, np.zeros((n1, n1))]]),
+        np.block([[D, zeros], [-first.rates_by_v, np.eye(n1)]]),
+        np.block([[K, -first.forces_by_x], [-first.rates_by_q, -first.rates_by_x]]),
+        np.hstack([G, np.zeros((G.shape[0], n1))]),
+    )
 
 
 def equilibrium_residuals(state, length):
@@ -250,7 +313,9 @@ def equilibrium_residuals(state, length):
 
     The unbalanced force is the part of f that the constraints cannot carry;
     the velocity term ||v|| max(||D||, sqrt(||M|| ||K||)) measures the forces
-    the velocities make. Both are zero at an equilibrium.
+    the velocities make. Both are zero at an equilibrium. First-order
+    coordinates add their rates x' = f1 to the unbalanced force, relative to
+    the rates that the coordinates' scales make.
     """
     basis = scipy.linalg.null_space(state.G) if state.G.shape[0] else np.eye(len(state.coordinates))
     M, D, K = (basis.T @ A @ basis for A in (state.M, state.D, state.K + state.K_constraints))
@@ -258,9 +323,14 @@ def equilibrium_residuals(state, length):
     scale = norms[2] * length
     unbalanced = np.linalg.norm(basis.T @ state.forces)
     velocity_term = np.linalg.norm(state.velocities) * max(norms[1], np.sqrt(norms[0] * norms[2]))
-    if scale == 0:
-        return (0.0 if unbalanced == 0 else np.inf), (0.0 if velocity_term == 0 else np.inf)
-    return unbalanced / scale, velocity_term / scale
+    relative = lambda value, scale: value / scale if scale > 0 else (0.0 if value == 0 else np.inf)  # noqa: E731
+    unbalanced, velocity_term = relative(unbalanced, scale), relative(velocity_term, scale)
+    first = state.first_order
+    if first is not None:  # x' = f1 = 0, against the rates the coordinates' scales make
+        scale_first = (np.linalg.norm(first.rates_by_q) * length + np.linalg.norm(first.rates_by_x) * np.linalg.norm(first.coordinates)
+                       + np.linalg.norm(first.rates_by_v) * np.linalg.norm(state.velocities))
+        unbalanced = max(unbalanced, relative(np.linalg.norm(first.rates), scale_first))
+    return unbalanced, velocity_term
 
 
 def is_equilibrium(residuals):

@@ -1,0 +1,92 @@
+"""A user's own first-order (ODE1) items in the eigenproblem: an actuator state x' = f1(q, x) coupled through user functions.
+
+The model: a mass m on a spring k pushed by an actuator state p (a pressure
+force), tau p' = -p - g q, written as an Exudyn ``ObjectGenericODE1``
+(system matrix -1/tau, the -g q / tau term a right-hand-side user function
+reading the mass) and a ``LoadCoordinate`` user function applying p. No
+native Exudyn item couples them; exumodal differentiates Exudyn's residuals.
+Independent reference: the roots of (m s^2 + k)(tau s + 1) + g.
+"""
+
+import numpy as np
+import pytest
+from exudyn.itemInterface import (
+    LoadCoordinate,
+    MarkerNodeCoordinate,
+    Node1D,
+    NodeGenericODE1,
+    NodePointGround,
+    ObjectConnectorCoordinateSpringDamper,
+    ObjectGenericODE1,
+    ObjectMass1D,
+)
+import exudyn as exu
+from numpy.testing import assert_allclose
+
+import exumodal
+
+M_, K_, TAU, G = 1.0, 100.0, 0.05, -50.0
+
+
+def actuated_mass(mbs, pressure=0.0):
+    """The mass and its actuator state; returns the mass's marker and the ODE1 node."""
+    node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
+    mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=M_))
+    marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, marker], stiffness=K_))
+    actuator = mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0], initialCoordinates=[pressure], numberOfODE1Coordinates=1))
+
+    def rate(mbs_, t, item, p):
+        return [-G * float(np.atleast_1d(mbs_.GetNodeOutput(node, exu.OutputVariableType.Coordinates))[0]) / TAU]
+
+    def force(mbs_, t, load):
+        return float(np.atleast_1d(mbs_.GetNodeOutput(actuator, exu.OutputVariableType.Coordinates))[0])
+
+    mbs.AddObject(ObjectGenericODE1(nodeNumbers=[actuator], systemMatrix=[[-1.0 / TAU]], rhsUserFunction=rate))
+    mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=force))
+    return marker, actuator
+
+
+def test_first_order_item_against_the_characteristic_polynomial(mbs):
+    """(m s^2 + k)(tau s + 1) + g: 1.20 Hz and a real pole at -17.5 1/s (central differences: 1e-9)."""
+    actuated_mass(mbs)
+    lin = exumodal.linearize(mbs)
+    assert [str(label) for label in lin.labels] == ["node0/q0", "node2/q0"]
+    assert lin.is_equilibrium
+    assert_allclose(lin.K, [[K_, -1.0], [G / TAU, 1.0 / TAU]], rtol=1e-9)
+    assert_allclose(lin.D, [[0.0, 0.0], [0.0, 1.0]], atol=1e-9)
+    roots = np.roots(np.polyadd(np.polymul([M_, 0.0, K_], [TAU, 1.0]), [G]))
+    result = exumodal.solve_modes(lin)
+    assert_allclose(np.sort_complex(result.eigenvalues), np.sort_complex(roots[roots.imag >= 0]), rtol=1e-9)
+
+
+def test_first_order_state_away_from_rest_is_no_equilibrium(mbs):
+    """p = 2 pushes the mass: x' = -p / tau = -40 is the ODE1 coordinate's rate, and no equilibrium; at= takes p after q."""
+    actuated_mass(mbs)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        lin = exumodal.linearize(mbs, at=([0.0, 2.0], [0.0]))
+    assert_allclose(lin.coordinates, [0.0, 2.0])
+    assert_allclose(lin.velocities, [0.0, -2.0 / TAU], rtol=1e-9)
+    assert not lin.is_equilibrium
+
+
+def test_first_order_items_stay_in_the_classical_analysis(mbs):
+    """include_controllers=False removes exumodal's controllers, not the model's own first-order items."""
+    marker, _ = actuated_mass(mbs)
+    exumodal.PIDController(mbs, sensor=marker, kp=20.0, ki=10.0, kd=1.0)
+    closed, classical = exumodal.linearize(mbs), exumodal.linearize(mbs, include_controllers=False)
+    assert closed.size == 3 and classical.size == 2
+    roots = np.roots(np.polyadd(np.polymul([M_, 0.0, K_], [TAU, 1.0]), [G]))
+    assert_allclose(np.sort_complex(exumodal.solve_modes(classical).eigenvalues), np.sort_complex(roots[roots.imag >= 0]), rtol=1e-9)
+    # closed loop: (m s^2 + k + PID(s))(tau s + 1) + g with the PID acting on the mass, over s
+    pid = [1.0, 20.0, 10.0]  # kd s^2 + kp s + ki
+    characteristic = np.polyadd(np.polymul(np.polyadd([M_, 0.0, K_, 0.0], pid), [TAU, 1.0]), [G, 0.0])
+    expected = np.roots(characteristic)
+    assert_allclose(np.sort_complex(exumodal.solve_modes(closed).eigenvalues), np.sort_complex(expected[expected.imag >= 0]), rtol=1e-8)
+
+
+def test_static_is_refused_with_first_order_coordinates(mbs):
+    actuated_mass(mbs)
+    with pytest.raises(exumodal.ModelError, match="at='static' needs Exudyn's static solver, which does not solve first-order"):
+        exumodal.linearize(mbs, at="static")
