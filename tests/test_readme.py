@@ -54,3 +54,17 @@ def test_command_line_section_names_every_option(capsys, command):
     documented = section("Command line")
     missing = [option for option in sorted(options) if f"`{option}" not in documented and f"[{option}" not in documented]
     assert not missing, f"exumodal {command}: options not in the README's Command line section: {missing}"
+
+
+def test_the_controllers_python_runs(monkeypatch):
+    """The controllers section's snippets run in order in one namespace; its table is what they print."""
+    text = section("Controllers with states")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    printed = []
+    monkeypatch.setattr("builtins.print", lambda *values: printed.append(" ".join(str(v) for v in values)))
+    namespace = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), namespace)
+    table = re.findall(r"```console\n(.*?)```", text, flags=re.S)[0]
+    assert printed[0] == table.strip()
+    assert namespace["plant"].noutputs == 2 and namespace["plant"].nstates == 2
