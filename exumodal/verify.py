@@ -308,6 +308,8 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
     window = history.time[-1] - (history.time[0] if t_start is None else t_start)
     start = 0 if t_start is None else int(np.searchsorted(history.time, t_start))
     channel_columns = np.arange(len(history.labels))[columns]
-    excitation = modal_excitation(modal, history.coordinates[start] - lin.coordinates, history.velocities[start] - lin.velocities, channel_columns)
+    excitation = None  # unknown where the transient does not record every coordinate (first-order ones)
+    if len(lin.coordinates) == history.coordinates.shape[1]:
+        excitation = modal_excitation(modal, history.coordinates[start] - lin.coordinates, history.velocities[start] - lin.velocities, channel_columns)
     comparisons = compare(modal, identified, step, window, excitation)
     return Verification(modal=modal, identified=identified, history=history, comparisons=comparisons, period=period)

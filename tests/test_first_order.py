@@ -90,3 +90,15 @@ def test_static_is_refused_with_first_order_coordinates(mbs):
     actuated_mass(mbs)
     with pytest.raises(exumodal.ModelError, match="at='static' needs Exudyn's static solver, which does not solve first-order"):
         exumodal.linearize(mbs, at="static")
+
+
+def test_transient_with_first_order_items_and_their_modes(mbs, tmp_path):
+    """A run from p = 1 with the modes along it into a Rerun file: the history has the ODE2 coordinate, the modes both
+    (the first-order coordinate's shape entry is not drawn), and the initial rates are as they were."""
+    actuated_mass(mbs, pressure=1.0)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        history = exumodal.simulate(mbs, 0.5, rrd=tmp_path / "actuator.rrd", modal_at=[0.25])
+    assert history.coordinates.shape == (1001, 1)
+    ((time, modes),) = history.modes
+    assert time == pytest.approx(0.25) and modes.shapes.shape == (2, 2)
+    assert mbs.systemData.GetODE1Coordinates_t(exu.ConfigurationType.Initial) == [0.0]  # restored after the run

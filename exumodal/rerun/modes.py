@@ -88,7 +88,7 @@ def log_mode_shapes(stream, scene, result, entity, q0, modes=None, amplitude=Non
     theta = np.radians(PHASES)
     amplitudes, titles = [], []
     for number in numbers_:
-        shape = result.shapes[:, number - 1]
+        shape = result.shapes[: len(q0), number - 1]  # first-order (ODE1) coordinates come after q0's and move nothing
         per_unit = _displacement_per_amplitude(scene, q0, shape)
         visible = per_unit > 1e-9
         scale = amplitude if amplitude is not None else (FRACTION * scene.size / per_unit if visible else 1.0)
