@@ -9,6 +9,7 @@ import exudyn as exu
 import scipy.linalg
 
 from ..checks import real_number
+from ..controllers import controllers_of
 from ..errors import ClosedLoopWarning, InputTypeError, ModelError, ParameterError
 from .assembly import (
     CURRENT,
@@ -16,6 +17,8 @@ from .assembly import (
     ExudynModel,
     assemble,
     changes_with_configuration,
+    first_order_couplings,
+    quiet_console,
     constraint_stiffness,
     controller_matrices,
     extrapolated_jacobians,
@@ -37,6 +40,17 @@ _CENTRAL_DIFFERENCE_ACCURACY = 1e-9
 # Exudyn's Jacobian of it predicts reads coordinates Exudyn was not told of
 _UNSEEN = 1e-3
 _EPS = np.finfo(float).eps
+
+
+class FirstOrder(NamedTuple):
+    """The first-order (ODE1) coordinates x at a state, their rates f1 (x' = f1) and couplings (see first_order_couplings)."""
+
+    coordinates: np.ndarray
+    rates: np.ndarray
+    forces_by_x: np.ndarray
+    rates_by_q: np.ndarray
+    rates_by_v: np.ndarray
+    rates_by_x: np.ndarray
 
 
 class State(NamedTuple):
@@ -61,28 +75,42 @@ class State(NamedTuple):
     multipliers: np.ndarray
     errors: tuple
     curved_constraints: bool
+    first_order: FirstOrder = None
 
 
 def requested_state(mbs, at, static_settings=None):
-    """(coordinates, velocities, time) of ``at``: "initial", "static" or (coordinates, velocities[, time])."""
+    """(coordinates, velocities, time, first-order coordinates) of ``at``: "initial", "static" or (coordinates, velocities[, time]).
+
+    The first-order (ODE1) coordinates are the initial ones, or follow the
+    ODE2 coordinates in ``at``'s coordinates.
+    """
     state = mbs.systemData
-    n = state.ODE2Size()
+    n, n_first = state.ODE2Size(), state.ODE1Size()
+    first_order = np.array(state.GetODE1Coordinates(INITIAL)) if n_first else np.zeros(0)
     if isinstance(at, str):
         if at == "initial":
-            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0
+            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0, first_order
         if at == "static":
+            if n_first:
+                raise ModelError(
+                    "linearize: at='static' needs Exudyn's static solver, which does not solve first-order (ODE1) "
+                    "coordinates: give the equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
+                )
             coordinates, time = static_equilibrium(mbs, static_settings)
-            return coordinates, np.zeros(n), time
+            return coordinates, np.zeros(n), time, first_order
         raise ParameterError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}")
     try:
         coordinates, velocities, *rest = at
     except (TypeError, ValueError) as error:
         raise InputTypeError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}") from error
     time = real_number("linearize", "at time", rest[0]) if rest else 0.0
+    if n_first and np.size(coordinates) == n + n_first:
+        coordinates, first_order = np.asarray(coordinates, dtype=float)[:n], np.array(frozen_array("linearize", "at coordinates", coordinates, (n + n_first,)))[n:]
     return (
         np.array(frozen_array("linearize", "at coordinates", coordinates, (n,))),
         np.array(frozen_array("linearize", "at velocities", velocities, (n,))),
         time,
+        first_order,
     )
 
 
@@ -119,6 +147,82 @@ def _consistent_accelerations(model, charts, M, G, forces, accelerations, multip
     return solution[:n], solution[n:]
 
 
+def massless_coordinates(M):
+    """A mask of the coordinates without mass (zero row and column of M): controller states, massless nodes."""
+    return np.all(M == 0, axis=0) & np.all(M == 0, axis=1)
+
+
+def _force_rate(model, coordinates, velocities, time):
+    """df/dt at a fixed state (loads that are functions of time) by a one-sided second-order difference."""
+    step = 1e-5 * max(1.0, abs(time))
+    values = []
+    for k in range(3):
+        model.set_state(coordinates, velocities, time + k * step)
+        values.append(model.forces())
+    model.set_state(coordinates, velocities, time)
+    return (-3.0 * values[0] + 4.0 * values[1] - values[2]) / (2.0 * step)
+
+
+def consistent_accelerations(M, D, K, G, forces, force_rate, velocities, gamma):
+    """Accelerations and multipliers of a system with massless coordinates.
+
+    The rows with mass are [M C^T; C 0][a; lambda] = [f; -gamma]; a massless
+    row f_z(q, q', t) = 0 has no acceleration term, so it enters once
+    differentiated in time, D_z a = df_z/dt - K_z q' (K = -df/dq, D = -df/dq').
+    Solved in the least-squares sense: exact where that system is regular
+    (controller states: D_zz = I), the smallest accelerations where it is not
+    (a massless node between springs).
+    """
+    n, m = M.shape[0], G.shape[0]
+    massless = massless_coordinates(M)
+    rows, constraint_rows, rhs = M.copy(), G.T.copy(), np.array(forces, dtype=float)
+    rows[massless], constraint_rows[massless] = D[massless], 0.0
+    rhs[massless] = force_rate[massless] - K[massless] @ velocities
+    system = np.block([[rows, constraint_rows], [G, np.zeros((m, m))]])
+    solution = scipy.linalg.lstsq(system, np.concatenate([rhs, -gamma]))[0]
+    return solution[:n], solution[n:]
+
+
+def consistent_initial_state(mbs, time=0.0):
+    """Initial velocities and accelerations of a system with massless coordinates, consistent with its initial state.
+
+    Exudyn's initial-acceleration solve fails on a singular mass matrix and
+    uses zeros. Here the velocities of the massless coordinates are those
+    their rows demand (a controller state's rate: x_c' = A x_c + B e), and
+    the accelerations those of :func:`consistent_accelerations`. Returns
+    None for a system whose every coordinate has mass (Exudyn's solve works).
+    """
+    data = mbs.systemData
+    coordinates, velocities = np.array(data.GetODE2Coordinates(INITIAL)), np.array(data.GetODE2Coordinates_t(INITIAL))
+    with ExudynModel(mbs) as model:
+        model.set_state(coordinates, velocities, time)
+        M = model.mass_matrix()
+        massless = np.flatnonzero(massless_coordinates(M))
+        if not massless.size:
+            return None
+        K, D = model.stiffness_and_damping()
+        velocities[massless] += scipy.linalg.lstsq(D[np.ix_(massless, massless)], model.forces()[massless])[0]
+        model.set_state(coordinates, velocities, time)
+        G, forces = model.constraint_jacobian(), model.forces()
+        gamma = curvature(model, NodeCharts(mbs, coordinates, velocities), coordinates, velocities) if G.shape[0] else np.zeros(0)
+        accelerations, _ = consistent_accelerations(M, D, K, G, forces, _force_rate(model, coordinates, velocities, time), velocities, gamma)
+    return velocities, accelerations
+
+
+def initial_first_order_rates(mbs, time=0.0):
+    """The rates x' = f1 of the first-order (ODE1) coordinates at the system's initial state (None without any).
+
+    Exudyn's implicit solver starts from the initial rates it is given (zero
+    unless set), where the trapezoidal rule needs the consistent ones.
+    """
+    data = mbs.systemData
+    if not data.ODE1Size():
+        return None
+    with ExudynModel(mbs, first_order=True) as model:
+        model.set_state(data.GetODE2Coordinates(INITIAL), data.GetODE2Coordinates_t(INITIAL), time)
+        return model.first_order_rates()
+
+
 def _negligible(accelerations, M, K, length):
     """True if the accelerations are round-off of the model's scale omega^2 L (omega^2 = ||K|| / ||M||)."""
     norm_M = np.linalg.norm(M)
@@ -135,26 +239,34 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     warn (:class:`ClosedLoopWarning`) where a load user function's state
     dependence is not in Exudyn's Jacobian.
     """
-    with initial_state(mbs, coordinates, velocities):
-        accelerations, multipliers = _exudyn_accelerations(mbs, time)
-    K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
-    loads = user_function_loads(mbs)
-    if loads:
-        with without_load_user_functions(mbs, loads):
-            K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
-        unseen = include_controllers and check_loads and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
-        if unseen > _UNSEEN:
-            names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
-            warnings.warn(
-                f"linearize: the forces of load user function(s) {names} change with the state by "
-                f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
-                "out of the closed loop. Declare the coordinates a load reads after Assemble with "
-                "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
-                ClosedLoopWarning,
-                stacklevel=3,
-            )
-        if not include_controllers:
-            K, D, (error_K, error_D) = K_passive, D_passive, passive_errors
+    with ExudynModel(mbs) as model:
+        model.set_state(coordinates, velocities, time)
+        massless = massless_coordinates(model.mass_matrix()).any()
+    if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
+        with initial_state(mbs, coordinates, velocities), quiet_console(mbs.systemData.ODE1Size()):
+            accelerations, multipliers = _exudyn_accelerations(mbs, time)
+    # a controller's saturation is nonlinear: its load user functions are left out of the Jacobians (the unsaturated slope)
+    saturation = [load for controller in controllers_of(mbs) for load in controller.saturation_loads]
+    with without_load_user_functions(mbs, saturation):
+        K, D, (error_K, error_D) = extrapolated_jacobians(mbs, coordinates, velocities, time)
+        K_all, D_all = K, D
+        loads = [load for load in user_function_loads(mbs) if load not in saturation]
+        if loads:
+            with without_load_user_functions(mbs, loads):
+                K_passive, D_passive, passive_errors = extrapolated_jacobians(mbs, coordinates, velocities, time)
+            unseen = include_controllers and check_loads and load_user_function_check(mbs, coordinates, velocities, time, K - K_passive, D - D_passive, loads)
+            if unseen > _UNSEEN:
+                names = ", ".join(f"{i} ({mbs.GetLoad(i)['name']})" for i in loads)
+                warnings.warn(
+                    f"linearize: the forces of load user function(s) {names} change with the state by "
+                    f"{unseen:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
+                    "out of the closed loop. Declare the coordinates a load reads after Assemble with "
+                    "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
+                    ClosedLoopWarning,
+                    stacklevel=3,
+                )
+            if not include_controllers:
+                K, D, (error_K, error_D) = K_passive, D_passive, passive_errors
     if not include_controllers:
         K_controllers, D_controllers = controller_matrices(mbs)
         K, D = K - K_controllers, D - D_controllers
@@ -162,7 +274,12 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     with ExudynModel(mbs) as model:
         model.set_state(coordinates, velocities, time)
         M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
-        accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
+        if massless:
+            gamma = curvature(model, charts, coordinates, velocities) if G.shape[0] else np.zeros(0)
+            force_rate = _force_rate(model, coordinates, velocities, time)
+            accelerations, multipliers = consistent_accelerations(M, D_all, K_all, G, forces, force_rate, velocities, gamma)
+        else:
+            accelerations, multipliers = _consistent_accelerations(model, charts, M, G, forces, accelerations, multipliers)
         K_constraints = constraint_stiffness(model, multipliers, coordinates) if G.shape[0] else np.zeros_like(K)
         curved = bool(G.shape[0]) and changes_with_configuration(model, coordinates, model.constraint_jacobian)
         error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(K_constraints)
@@ -170,7 +287,29 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
             inertia = inertia_stiffness(model, coordinates, accelerations)
             K = K + inertia
             error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(inertia)
-    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K), curved)
+    first_order = None
+    if mbs.systemData.ODE1Size():
+        x = np.array(mbs.systemData.GetODE1Coordinates(INITIAL))
+        first_order = FirstOrder(x, *first_order_couplings(mbs, coordinates, velocities, time))
+        error_K += _CENTRAL_DIFFERENCE_ACCURACY * np.linalg.norm(first_order.forces_by_x)
+    return State(coordinates, velocities, time, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K), curved, first_order)
+
+
+def with_first_order(M, D, K, G, first):
+    """M, D, K, G of the ODE2 coordinates q and first-order ones x (x' = f1) together, x as massless rows.
+
+    Linearized, x' - df1/dq q - df1/dq' q' - df1/dx x = 0 and the ODE2 rows
+    gain -df2/dx x: M = diag(M, 0), D = [[D, 0], [-df1/dq', I]],
+    K = [[K, -df2/dx], [-df1/dq, -df1/dx]]; the constraints do not act on x.
+    """
+    n1 = len(first.rates)
+    zeros = np.zeros((M.shape[0], n1))
+    return (
+        np.block([[M, zeros], [zeros.T, np.zeros((n1, n1))]]),
+        np.block([[D, zeros], [-first.rates_by_v, np.eye(n1)]]),
+        np.block([[K, -first.forces_by_x], [-first.rates_by_q, -first.rates_by_x]]),
+        np.hstack([G, np.zeros((G.shape[0], n1))]),
+    )
 
 
 def equilibrium_residuals(state, length):
@@ -178,7 +317,9 @@ def equilibrium_residuals(state, length):
 
     The unbalanced force is the part of f that the constraints cannot carry;
     the velocity term ||v|| max(||D||, sqrt(||M|| ||K||)) measures the forces
-    the velocities make. Both are zero at an equilibrium.
+    the velocities make. Both are zero at an equilibrium. First-order
+    coordinates add their rates x' = f1 to the unbalanced force, relative to
+    the rates that the coordinates' scales make.
     """
     basis = scipy.linalg.null_space(state.G) if state.G.shape[0] else np.eye(len(state.coordinates))
     M, D, K = (basis.T @ A @ basis for A in (state.M, state.D, state.K + state.K_constraints))
@@ -186,9 +327,14 @@ def equilibrium_residuals(state, length):
     scale = norms[2] * length
     unbalanced = np.linalg.norm(basis.T @ state.forces)
     velocity_term = np.linalg.norm(state.velocities) * max(norms[1], np.sqrt(norms[0] * norms[2]))
-    if scale == 0:
-        return (0.0 if unbalanced == 0 else np.inf), (0.0 if velocity_term == 0 else np.inf)
-    return unbalanced / scale, velocity_term / scale
+    relative = lambda value, scale: value / scale if scale > 0 else (0.0 if value == 0 else np.inf)  # noqa: E731
+    unbalanced, velocity_term = relative(unbalanced, scale), relative(velocity_term, scale)
+    first = state.first_order
+    if first is not None:  # x' = f1 = 0, against the rates the coordinates' scales make
+        scale_first = (np.linalg.norm(first.rates_by_q) * length + np.linalg.norm(first.rates_by_x) * np.linalg.norm(first.coordinates)
+                       + np.linalg.norm(first.rates_by_v) * np.linalg.norm(state.velocities))
+        unbalanced = max(unbalanced, relative(np.linalg.norm(first.rates), scale_first))
+    return unbalanced, velocity_term
 
 
 def is_equilibrium(residuals):
