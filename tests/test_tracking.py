@@ -1,0 +1,159 @@
+"""Mode tracking (exumodal.tracking): crossing modes keep their identity, veering modes follow their branches.
+
+The references are closed forms of two oscillators of unit mass: uncoupled
+(stiffnesses k1 and k2, eigenvalues i sqrt(k1), i sqrt(k2), shapes e1, e2)
+and coupled by a spring c (the eigenvalues of [[k1 + c, -c], [-c, k2 + c]]).
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import exumodal
+from exumodal.tracking import follow, in_track_order, mac, track_modes
+
+K1 = 100.0
+
+
+def two_oscillators(k2, coupling=0.0, damping=(0.0, 0.0)):
+    """The modes of two unit masses on springs k1 = 100 and k2, joined by a spring ``coupling``."""
+    K = np.array([[K1 + coupling, -coupling], [-coupling, k2 + coupling]])
+    return exumodal.solve_modes(exumodal.LinearizedSystem(M=np.eye(2), D=np.diag(damping), K=K))
+
+
+def tracked(results, attribute="eigenvalues"):
+    """(points x tracks) of a per-mode attribute in track order, NaN where a track has no mode."""
+    order = track_modes(results)
+    values = np.full(order.shape, np.nan, dtype=complex)
+    for i, (result, row) in enumerate(zip(results, order)):
+        values[i, row >= 0] = getattr(result, attribute)[row[row >= 0]]
+    return values
+
+
+def coupled_eigenvalues(k2, coupling):
+    """Lower and upper branch i omega of the coupled pair, closed form."""
+    mean, half = (K1 + k2) / 2 + coupling, np.hypot((k2 - K1) / 2, coupling)
+    return 1j * np.sqrt(mean - half), 1j * np.sqrt(mean + half)
+
+
+def test_mac_against_hand_values():
+    a = np.array([[1.0, 0.0], [0.0, 1.0]])
+    b = np.array([[2j, 1.0], [0.0, 1.0]])  # b0 = 2i a0; b1 at 45 degrees
+    assert_allclose(mac(a, b), [[1.0, 0.5], [0.0, 0.5]], atol=1e-15)
+    assert_allclose(mac(a, np.zeros((2, 1))), [[0.0], [0.0]])
+
+
+def test_mac_refuses_different_coordinates():
+    with pytest.raises(exumodal.ParameterError, match="same number of rows"):
+        mac(np.eye(2), np.eye(3))
+
+
+@pytest.mark.parametrize(
+    "k2_values, damping",
+    [
+        (np.linspace(50.0, 150.0, 21), (0.0, 0.0)),  # the crossing at k2 = 100 is a grid point: a repeated eigenvalue
+        (np.linspace(50.0, 150.0, 20), (0.0, 0.0)),
+        (np.linspace(50.0, 150.0, 21), (0.2, 0.6)),
+        (np.linspace(150.0, 50.0, 7), (0.2, 0.6)),
+    ],
+    ids=["undamped, repeated at a point", "undamped", "damped", "damped, coarse, downwards"],
+)
+def test_crossing_modes_keep_their_identity(k2_values, damping):
+    """Uncoupled oscillators: one track is always mass 1's (lambda of k1 = 100), the other mass 2's (of k2), at every point (1e-12)."""
+    results = [two_oscillators(k2, damping=damping) for k2 in k2_values]
+    values = tracked(results)
+    assert values.shape == (len(k2_values), 2)
+    exact = lambda k, c: -c / 2 + 1j * np.sqrt(k - c**2 / 4)  # noqa: E731
+    first_is_mass_1 = np.isclose(values[0, 0], exact(K1, damping[0]))
+    mass_1, mass_2 = (0, 1) if first_is_mass_1 else (1, 0)
+    assert_allclose(values[:, mass_1], exact(K1, damping[0]), rtol=1e-12)
+    assert_allclose(values[:, mass_2], exact(k2_values, damping[1]), rtol=1e-12)
+    # the frequency order changes at the crossing: the tracks are not the modes' numbers
+    order = track_modes(results)
+    assert set(order[:, 0]) == {0, 1}
+
+
+def test_resolved_veering_follows_the_branches():
+    """Coupling c = 1, k2 through k1 in steps of 0.25 (the veering is 2c wide): the tracks stay on the lower and upper
+    branches (closed form, 1e-12), and the shapes rotate into each other (mass 2 before, mass 1 after, on the lower)."""
+    k2_values = np.linspace(90.0, 110.0, 81)
+    results = [two_oscillators(k2, coupling=1.0) for k2 in k2_values]
+    values = tracked(results)
+    lower, upper = coupled_eigenvalues(k2_values, 1.0)
+    assert_allclose(values[:, 0], lower, rtol=1e-12)
+    assert_allclose(values[:, 1], upper, rtol=1e-12)
+    lower_shapes = np.array([result.shapes[:, int(np.argmin(np.abs(result.eigenvalues)))] for result in results])
+    assert np.abs(lower_shapes[0, 1]) > 0.9 * np.abs(lower_shapes[0]).max() and np.abs(lower_shapes[-1, 0]) > 0.9 * np.abs(lower_shapes[-1]).max()
+
+
+def test_veering_jumped_over_is_followed_by_shape():
+    """Coupling c = 0.01 and steps of about 5 (the veering is 0.02 wide, between two points): from point to point the
+    tracks keep their shapes, as at a crossing: one is mass 1's throughout (within 1e-3 of i sqrt(k1))."""
+    k2_values = np.linspace(50.0, 150.0, 20)
+    values = tracked([two_oscillators(k2, coupling=0.01) for k2 in k2_values])
+    mass_1 = int(np.argmin(np.abs(values[0] - 1j * np.sqrt(K1 + 0.01))))
+    assert_allclose(values[:, mass_1], 1j * np.sqrt(K1), rtol=1e-3)
+    assert_allclose(values[:, 1 - mass_1], 1j * np.sqrt(k2_values), rtol=1e-3)
+
+
+def test_a_split_starts_a_track():
+    """One coordinate, damping rising through critical (c = 2 sqrt(k) = 20): the oscillatory mode continues as one
+    of the two overdamped ones, the other starts a new track; the tracks follow the closed-form branches."""
+    dampings = np.linspace(10.0, 30.0, 11)  # 20 is a point: the defective double root, its eigenvalue to sqrt(eps)
+    results = [exumodal.solve_modes(exumodal.LinearizedSystem(M=[[1.0]], D=[[c]], K=[[K1]])) for c in dampings]
+    values = tracked(results)
+    assert values.shape == (11, 2)
+    root = np.sqrt(dampings**2 - 4 * K1 + 0j)
+    plus, minus = (-dampings + root) / 2, (-dampings - root) / 2
+    under, over = dampings < 20.0, dampings > 20.0
+    assert_allclose(values[under, 0], plus[under], rtol=1e-12)
+    assert np.all(np.isnan(values[under, 1]))
+    # behind the split each track stays on one branch
+    first, second = (plus, minus) if np.isclose(values[over, 0][0], plus[over][0]) else (minus, plus)
+    assert_allclose(values[over, 0], first[over], rtol=1e-12)
+    assert_allclose(values[over, 1], second[over], rtol=1e-12)
+
+
+def test_other_coordinates_are_matched_by_eigenvalue():
+    """A reference with other coordinates (another mesh): the nearest eigenvalues are the same modes."""
+    coarse = exumodal.solve_modes(exumodal.LinearizedSystem(M=np.eye(2), D=np.zeros((2, 2)), K=np.diag([100.0, 400.0])))
+    fine = exumodal.solve_modes(exumodal.LinearizedSystem(M=np.eye(3), D=np.zeros((3, 3)), K=np.diag([401.0, 101.0, 900.0])))
+    reference, count = follow(None, coarse, 0)
+    tracks, count = follow(reference, fine, count)
+    # fine's modes by frequency: 101 (track 0), 401 (track 1), 900 (new)
+    assert tracks.columns.tolist() == [0, 1, 2] and count == 3
+
+
+def test_in_track_order_keeps_every_mode():
+    """Crossing modes reordered so that mode 1 is mass 1's at every point; no mode is lost."""
+    results = [two_oscillators(k2) for k2 in (64.0, 81.0, 121.0, 144.0)]
+    ordered = in_track_order(results)
+    assert [len(result) for result in ordered] == [2, 2, 2, 2]
+    assert_allclose([result.eigenvalues[1] for result in ordered], 10j, rtol=1e-12)
+    assert_allclose([result.eigenvalues[0] for result in ordered], 1j * np.sqrt([64.0, 81.0, 121.0, 144.0]), rtol=1e-12)
+    for result in ordered:
+        assert result.backward_errors.shape == result.eigenvalues.shape == (2,) and result.shapes.shape == (2, 2)
+
+
+def test_track_modes_skips_missing_points():
+    results = [two_oscillators(81.0), None, two_oscillators(121.0)]
+    order = track_modes(results)
+    assert order[1].tolist() == [-1, -1]
+    assert_allclose(results[2].eigenvalues[order[2]], [11j, 10j], rtol=1e-12)  # mass 2's track first, as at 81
+
+
+def test_track_modes_refuses_other_objects():
+    with pytest.raises(exumodal.InputTypeError, match=r"results\[0\] must be a ModalResult"):
+        track_modes([np.zeros(2)])
+
+
+def test_a_repeated_eigenvalue_keeps_the_shapes_from_before():
+    """At the crossing the shapes are any basis of the eigenspace (here 45 degrees, as a solver may return them):
+    behind it each track is again its own mass's (mass 2's from sqrt(81) to sqrt(121))."""
+    crossing = two_oscillators(100.0)
+    mixed = dataclasses.replace(crossing, shapes=np.array([[1.0, 1.0], [1.0, -1.0]], dtype=complex) / np.sqrt(2))
+    values = tracked([two_oscillators(81.0), mixed, two_oscillators(121.0)])
+    assert_allclose(values[:, 0], [9j, 10j, 11j], rtol=1e-12)
+    assert_allclose(values[:, 1], [10j, 10j, 10j], rtol=1e-12)
