@@ -19,11 +19,14 @@ from .linearize import CoordinateLabel, LinearizedSystem, linearize
 from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
+from .sweep import Boundary, SerialExecutor, SweepFailure, SweepResult, sweep
+from .tracking import mac, track_modes
 from .transient import TimeHistory, simulate
 from .verify import verify
 
 __all__ = [
     "AccuracyWarning",
+    "Boundary",
     "ClosedLoopWarning",
     "CoordinateLabel",
     "ExumodalError",
@@ -36,16 +39,22 @@ __all__ = [
     "PDController",
     "ParameterError",
     "RerunDisabledWarning",
+    "SerialExecutor",
     "SimulationError",
+    "SweepFailure",
+    "SweepResult",
     "TimeHistory",
     "controllers_of",
     "identify_modes",
     "linearize",
     "load_model",
     "log_modes",
+    "mac",
     "modal_analysis",
     "simulate",
     "solve_modes",
+    "sweep",
+    "track_modes",
     "verify",
     "zero_crossing_period",
 ]

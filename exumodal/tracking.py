@@ -133,7 +133,7 @@ def follow(reference, result, next_column):
     """
     eigenvalues = np.asarray(result.eigenvalues)
     columns = np.full(len(eigenvalues), -1)
-    shapes = np.array(result.shapes)
+    shapes = result.shapes
     if reference is not None and len(reference.columns) and len(eigenvalues):
         same_coordinates = tuple(reference.labels) == tuple(result.labels)
         if same_coordinates:
@@ -146,8 +146,9 @@ def follow(reference, result, next_column):
         rows, matched = rows[accepted], matched[accepted]
         columns[matched] = reference.columns[rows]
         # a repeated eigenvalue's shapes are an arbitrary basis of its eigenspace: keep the track's shape
-        if same_coordinates:
-            keep = _repeated(eigenvalues)[matched]
+        keep = _repeated(eigenvalues)[matched] if same_coordinates else np.zeros(len(matched), dtype=bool)
+        if keep.any():
+            shapes = shapes.copy()
             shapes[:, matched[keep]] = reference.shapes[:, rows[keep]]
     new = np.flatnonzero(columns < 0)
     columns[new] = next_column + np.arange(len(new))
