@@ -20,6 +20,7 @@ from .eigen import solve_modes
 from .errors import InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
 from .linearize import coordinate_labels, global_index, linearize
 from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_stream, rerun_enabled
+from .tracking import in_track_order
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)
 SENSORS_KEY = "exumodal.sensors"
@@ -52,7 +53,9 @@ class TimeHistory:
         x_ref, shape (N, number of controllers).
     modes : tuple of (float, ModalResult)
         With ``simulate(..., modal_at=times)``: the closed-loop modes
-        linearized about the recorded state at each of those times.
+        linearized about the recorded state at each of those times, tracked
+        from time to time (:func:`exumodal.track_modes`): mode k is the same
+        mode at every time where it can be followed, not the k-th by frequency.
     """
 
     time: np.ndarray
@@ -170,7 +173,7 @@ class _Recorder:
 
 
 def _modes_along(mbs, history, times):
-    """(time, ModalResult) linearized about the recorded state at each of the given times.
+    """(time, ModalResult) linearized about the recorded state at each of the given times, the modes in track order.
 
     States along a transient are rarely equilibria: one NonEquilibriumWarning names them all.
     """
@@ -197,7 +200,8 @@ def _modes_along(mbs, history, times):
             NonEquilibriumWarning,
             stacklevel=3,
         )
-    return tuple(modes)
+    # mode k is the same mode at every time, where it can be followed (exumodal.tracking)
+    return tuple(zip([time for time, _ in modes], in_track_order([result for _, result in modes])))
 
 
 def _progress_bar(owner, progress, steps, t_end):

@@ -157,3 +157,33 @@ def test_a_repeated_eigenvalue_keeps_the_shapes_from_before():
     values = tracked([two_oscillators(81.0), mixed, two_oscillators(121.0)])
     assert_allclose(values[:, 0], [9j, 10j, 11j], rtol=1e-12)
     assert_allclose(values[:, 1], [10j, 10j, 10j], rtol=1e-12)
+
+
+#: a hardening spring k u + K3 u^3 on mass 2: its frozen stiffness 50 + 3 K3 u^2 is 200 N/m at the start (u = 0.1 m)
+K3 = 5000.0
+
+
+def test_modal_at_tracks_modes_that_cross_along_a_transient(mbs):
+    """Mass 1 on a linear spring (10 rad/s), mass 2 on a hardening one swinging from u = 0.1 m: its frozen frequency
+    sqrt(50 + 3 K3 u^2) passes 10 rad/s twice per swing. simulate(modal_at=...) keeps mode 1 mass 1's at every time
+    (10 rad/s to 1e-6) and mode 2 mass 2's, at its frozen frequency from the recorded u (1e-6), though the
+    frequency order changes."""
+    from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
+
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    hardening = lambda mbs, t, item, u, v, k, d, offset: k * u + K3 * u**3  # noqa: E731
+    for stiffness, start, force in ((100.0, 0.0, 0), (50.0, 0.1, hardening)):
+        node = mbs.AddNode(Node1D(referenceCoordinates=[0.0], initialCoordinates=[start]))
+        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=1.0))
+        marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, marker], stiffness=stiffness, springForceUserFunction=force))
+    times = np.arange(0.0, 0.8001, 0.05)
+    with pytest.warns(exumodal.NonEquilibriumWarning, match="modal_at: the states at"):
+        history = exumodal.simulate(mbs, 0.8, 1e-3, modal_at=times)
+    u = np.array([history.coordinates[np.argmin(np.abs(history.time - t)), 1] for t in times])
+    frozen = np.sqrt(50.0 + 3 * K3 * u**2)
+    assert np.any(frozen < 9.0) and np.any(frozen > 11.0)  # the frequency order changes along the run
+    first = np.array([result.eigenvalues[0] for _, result in history.modes])
+    second = np.array([result.eigenvalues[1] for _, result in history.modes])
+    assert_allclose(first, 10j, rtol=1e-6)
+    assert_allclose(second, 1j * frozen, rtol=1e-6)
