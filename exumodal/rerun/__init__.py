@@ -6,6 +6,7 @@
 - :mod:`.scene`: the 3-D scene evaluated by Exudyn;
 - :mod:`.modes`: animated mode shapes;
 - :mod:`.runs`: a transient logged block by block;
+- :mod:`.sweeps`: a parameter sweep (root locus, Campbell diagram, stability map);
 - :mod:`.blueprints`: the default views.
 """
 
@@ -14,6 +15,7 @@ from .names import coordinate_names
 from .runs import RunLog
 from .scene import Scene
 from .streams import APPLICATION_ID, add_views, disabled, entity_path, open_file, recording_stream, rerun_enabled, time_column
+from .sweeps import log_sweep
 
 __all__ = [
     "APPLICATION_ID",
@@ -24,6 +26,7 @@ __all__ = [
     "disabled",
     "entity_path",
     "log_modes",
+    "log_sweep",
     "open_file",
     "recording_stream",
     "rerun_enabled",
