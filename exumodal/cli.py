@@ -3,7 +3,8 @@
 ``exumodal table1`` reproduces the reference's Table 1 (and writes its
 transients to a Rerun file); ``exumodal modes SCRIPT`` prints the closed-loop
 modal table of a model script; ``exumodal verify SCRIPT`` compares it with a
-transient of the same model.
+transient of the same model; ``exumodal sweep SCRIPT`` tracks its modes and
+stability over a grid of parameters.
 
 Its output is an interface for scripts and CI pipelines: results on stdout
 (with ``--json``, JSON only: whatever the model script prints goes to stderr),
@@ -15,32 +16,42 @@ import argparse
 import ast
 import contextlib
 import json
+import math
+import os
+import re
 import sys
 import traceback
 import warnings
 from pathlib import Path
 
 import exudyn as exu
+import numpy as np
 
 from . import identify
-from .rerun import log_modes
+from .rerun import log_modes, log_sweep
 from .rerun import streams as rerun_logging
 from .checks import nonnegative_number, positive_integer, positive_number
 from .eigen import solve_modes
 from .errors import ExumodalError, InputTypeError, OutputPathError, ParameterError, one_line
 from .linearize import linearize
 from .scripts import build_model, builder_parameters, load_model, script_line
+from .sweep import default_executor, sweep
 
 #: the exit codes, also in ``exumodal --help``
 EXIT_CODES = {
     0: "done",
     1: "a check failed: table1 disagrees with the paper, modes --require-stable found\n"
-    "     a growing mode, or verify found modal and transient modes that disagree",
+    "     a growing mode, verify found modal and transient modes that disagree, or\n"
+    "     points of a sweep failed (the others are reported)",
     2: "bad input: the arguments, the model script, or a model that Exudyn rejects or\n"
     "     cannot solve (one line on stderr: exumodal: error: ...)",
 }
 #: the first bytes of a Rerun file (rerun-sdk 0.41 writes RRF2; RRF0 and RRF1 are older versions)
 _RRD_MAGIC = (b"RRF2", b"RRF1", b"RRF0")
+#: a --param range of exumodal sweep: START:STOP:COUNT, COUNT values from START to STOP
+_RANGE = re.compile(r"([^:]+):([^:]+):([^:]+)")
+#: the tracked modes a sweep's text output shows per point (--json has all)
+_SHOWN_MODES = 8
 #: advice in library warnings that names library arguments -> the command line's options for it
 _CLI_ADVICE = {
     identify.ORDER_ADVICE: "identify from fewer coordinates (--channel), from a later start (--t-start), "
@@ -292,6 +303,162 @@ def _verify(arguments, out):
     return 0
 
 
+def _sweep_values(pair, text):
+    """A sweep's ``--param`` value: ``START:STOP:COUNT`` is an axis of COUNT evenly spaced values, a list an axis, else fixed."""
+    match = _RANGE.fullmatch(text)
+    if match is None:
+        if ":" in text and all(_is_number(part) for part in text.split(":")):
+            raise InputTypeError(f"--param {pair}: a range is START:STOP:COUNT, e.g. kp=0:100:51")
+        return _value(text)
+    start, stop, count = (_value(part) for part in match.groups())
+    if not (_is_number(match[1]) and _is_number(match[2])) or isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise InputTypeError(f"--param {pair}: a range is START:STOP:COUNT with numbers START, STOP and a whole COUNT >= 1, e.g. kp=0:100:51")
+    return np.linspace(float(start), float(stop), count).tolist()
+
+
+def _is_number(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def _quiet_worker():
+    """A sweep worker of the command line: Exudyn's banners and the builder's prints to stderr, never into the results."""
+    exu.config.printToConsole = False
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+
+
+def _json_number(value):
+    return None if value is None or not math.isfinite(value) else value
+
+
+def sweep_json(result, rrd):
+    """The JSON document of ``exumodal sweep --json``.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep.
+    rrd : str or None
+        The Rerun file written.
+
+    Returns
+    -------
+    dict
+        ``axes`` (name -> values), ``points`` (one object per point: ``parameters``,
+        ``is_stable`` (null if it failed), ``max_real_part``, ``modes``: per
+        tracked mode 1, 2, ... its ``eigenvalue`` [re, im] and ``kind``, null
+        where it has none), ``boundaries`` (``along``, ``stable``, ``unstable``
+        (parameters), ``value``, ``modes`` (tracked mode numbers going
+        unstable, null for a mode without a track), ``eigenvalues`` [re, im],
+        ``refined``), ``boundary_tolerance``, ``failures`` (``point`` index
+        or null, ``parameters``, ``error``) and ``rrd``.
+    """
+    kinds = result.kinds
+    points = []
+    for i, (point, stable, peak) in enumerate(zip(result.points, result.is_stable, result.max_real_parts.tolist())):
+        modes = [
+            None if kind is None else dict(eigenvalue=[value.real, value.imag], kind=kind)
+            for value, kind in zip(result.eigenvalues[i].tolist(), kinds[i])
+        ]
+        points.append(dict(parameters=point, is_stable=stable, max_real_part=_json_number(peak), modes=modes))
+    boundaries = [
+        dict(
+            along=boundary.axis,
+            stable=boundary.stable,
+            unstable=boundary.unstable,
+            value=boundary.value,
+            modes=[None if mode < 0 else mode + 1 for mode in boundary.modes],
+            eigenvalues=[[value.real, value.imag] for value in boundary.eigenvalues],
+            refined=boundary.refined,
+        )
+        for boundary in result.boundaries
+    ]
+    failures = [dict(point=failure.index, parameters=failure.point, error=failure.error) for failure in result.failures]
+    axes = {name: list(values) for name, values in result.axes.items()}
+    return dict(axes=axes, points=points, boundaries=boundaries, boundary_tolerance=result.boundary_tolerance, failures=failures, rrd=rrd)
+
+
+def _sweep_table(result):
+    """The text output: per point its varying parameters, stability, max Re lambda and the tracked modes' f_n."""
+    varying = list(result.axes) or [name for name in result.points[0] if any(p[name] != result.points[0][name] for p in result.points)]
+    shown = min(_SHOWN_MODES, result.eigenvalues.shape[1])
+    header = f"{'point':>5}  " + "  ".join(f"{name:>12}" for name in varying) + f"  {'stable':>8}  {'max Re lambda':>13}"
+    header += "".join(f"  {f'f_n{mode + 1} [Hz]':>11}" for mode in range(shown))
+    rows = [header, "-" * len(header)]
+    frequencies = result.natural_frequencies_hz
+    for i, (point, stable, peak) in enumerate(zip(result.points, result.is_stable, result.max_real_parts)):
+        values = "  ".join(f"{point[name]:>12.6g}" if isinstance(point[name], float) else f"{point[name]!r:>12}" for name in varying)
+        verdict = {True: "yes", False: "NO", None: "failed"}[stable]
+        modes = "".join(f"  {value:>11.5g}" if math.isfinite(value) else f"  {'-':>11}" for value in frequencies[i, :shown])
+        rows.append(f"{i:>5}  {values}  {verdict:>8}  {peak:>13.5g}{modes}")
+    if shown < result.eigenvalues.shape[1]:
+        rows.append(f"(f_n of the first {shown} of {result.eigenvalues.shape[1]} tracked modes; --json has all, --n-modes fewer)")
+    for boundary in result.boundaries:
+        along = f"along {boundary.axis}" if boundary.axis else "along the path"
+        where = f"{boundary.axis} = {boundary.value:.8g}" if boundary.axis else ", ".join(f"{name} = {boundary.unstable[name]:.8g}" for name in varying)
+        modes = ", ".join(
+            (f"tracked mode {mode + 1}" if mode >= 0 else "a mode without a track")
+            + (f" (f_d {value.imag / (2 * math.pi):.5g} Hz)" if value.imag else f" (real lambda {value.real:.3g})")
+            for mode, value in zip(boundary.modes, boundary.eigenvalues)
+        )
+        fixed = ", ".join(f"{name} = {boundary.stable[name]:.6g}" for name in varying if name != boundary.axis and boundary.axis)
+        refined = f"to {result.boundary_tolerance:g} (relative)" if boundary.refined else "between grid points (not bisected)"
+        rows.append(f"boundary {along}{f' at {fixed}' if fixed else ''}: {where} {refined}; unstable: {modes}")
+    if not result.boundaries:
+        rows.append("no change of stability")
+    return "\n".join(rows)
+
+
+def _sweep(arguments, out):
+    n_modes = None if arguments.n_modes is None else positive_integer("--n-modes", "N", arguments.n_modes)
+    tolerance = None if arguments.boundary_tolerance == 0 else positive_number("--boundary-tolerance", "RTOL", arguments.boundary_tolerance)
+    module = load_model(arguments.script)
+    known, any_name = builder_parameters(module)
+    parameters = {}
+    for pair in arguments.param:
+        name, separator, text = pair.partition("=")
+        if not separator or not name.isidentifier():
+            raise InputTypeError(f"--param must be NAME=VALUE or NAME=START:STOP:COUNT, got {pair!r}")
+        if name not in known and not any_name:
+            raise InputTypeError(f"--param {name}: the builder has no parameter {name!r}; it takes {', '.join(known) or 'none'}")
+        parameters[name] = _sweep_values(pair, text)
+    if arguments.rrd is not None:
+        _check_rrd_target(arguments.rrd, arguments.force)
+    count = math.prod(len(values) for values in parameters.values() if isinstance(values, (list, tuple)))
+    executor = default_executor(count, initializer=_quiet_worker)
+    try:
+        result = sweep(
+            arguments.script,
+            parameters,
+            n_modes=n_modes,
+            at=arguments.at,
+            executor=executor,
+            boundary_tolerance=tolerance,
+            progress=False if arguments.quiet else None,
+        )
+    finally:
+        executor.shutdown(cancel_futures=True)
+    rrd = None
+    if arguments.rrd is not None:
+        log_sweep(result, arguments.rrd)
+        rrd = None if rerun_logging.disabled() else str(arguments.rrd)
+    if arguments.json:
+        _print_json(out, sweep_json(result, rrd))
+    else:
+        print(_sweep_table(result), file=out)
+        if rrd is not None:
+            print(f"written to {rrd} (replay: rerun {rrd})", file=out)
+    for failure in result.failures:
+        print(f"exumodal: sweep: {failure}", file=sys.stderr)
+    if result.failures:
+        print(f"exumodal: sweep: {len(result.failures)} point(s) failed; the others are reported", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _parser():
     codes = "\n".join(f"  {code}  {meaning}" for code, meaning in EXIT_CODES.items())
     parser = _Parser(
@@ -311,10 +478,10 @@ def _parser():
     table1.add_argument("--rrd", default="table1.rrd", metavar="PATH", help="Rerun file of the six transients (default: table1.rrd)")
     table1.set_defaults(run=_table1)
 
-    def script_command(name, help, parents, at):
+    def script_command(name, help, parents, at, param_help="a builder parameter (repeatable), e.g. kp=40, sensor=tip, gain=nan"):
         command = commands.add_parser(name, help=help, parents=[common, *parents])
         command.add_argument("script", help="a Python file defining build(mbs, **parameters)")
-        command.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="a builder parameter (repeatable), e.g. kp=40, sensor=tip, gain=nan")
+        command.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help=param_help)
         command.add_argument(
             "--at",
             choices=["initial", "static"],
@@ -340,6 +507,22 @@ def _parser():
     check.add_argument("--rrd", metavar="PATH", help="write the transient to this Rerun file")
     check.add_argument("--entity", default="model", help="Rerun entity path of the run (default: model)")
     check.set_defaults(run=_verify)
+
+    sweeping = script_command(
+        "sweep",
+        "track the modes and stability of a model script over a grid of parameters",
+        [rrd_safety],
+        at="initial",
+        param_help="a builder parameter (repeatable): NAME=START:STOP:COUNT or a list NAME=[1,2,5] is an axis of the grid, NAME=VALUE the same at every point",
+    )
+    sweeping.add_argument("--n-modes", type=int, metavar="N", help="per point only the N modes of lowest natural frequency")
+    sweeping.add_argument(
+        "--boundary-tolerance", type=float, default=1e-6, metavar="RTOL",
+        help="bisect each change of stability to this relative tolerance (default 1e-6; 0: no bisection)",
+    )
+    sweeping.add_argument("--rrd", metavar="PATH", help="write the root locus, Campbell diagram or stability map to this Rerun file")
+    sweeping.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweeping.set_defaults(run=_sweep)
     return parser
 
 

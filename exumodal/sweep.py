@@ -349,9 +349,23 @@ def _check_picklable(owner, builder, executor):
         raise InputTypeError(f"{owner}: a builder defined in an interactive session cannot be loaded by {context.get_start_method()} workers: {advice}")
 
 
-def default_executor(count):
-    """A ProcessPoolExecutor of up to one worker per core (started by forkserver, with exumodal preloaded),
-    or a SerialExecutor for a single point or core."""
+def default_executor(count, initializer=None):
+    """The executor ``sweep`` uses by default for ``count`` points.
+
+    Parameters
+    ----------
+    count : int
+        The number of points.
+    initializer : callable, optional
+        Called in each worker process as it starts (an importable function).
+
+    Returns
+    -------
+    concurrent.futures.Executor
+        A ``ProcessPoolExecutor`` of up to one worker per core (started by
+        forkserver, with exumodal preloaded, where the platform has it), or a
+        :class:`SerialExecutor` for a single point or core.
+    """
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     workers = min(cores, count)
     if workers < 2:
@@ -360,7 +374,7 @@ def default_executor(count):
     context = multiprocessing.get_context("forkserver" if "forkserver" in methods else methods[0])
     if context.get_start_method() == "forkserver":
         context.set_forkserver_preload(["exumodal"])
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=initializer)
 
 
 class _Runner:
