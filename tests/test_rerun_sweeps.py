@@ -41,7 +41,8 @@ def test_one_parameter_sweep_root_locus_and_campbell(kd_sweep, tmp_path):
     assert sorted(poles) == list(range(21))
     for i, positions in poles.items():
         values = kd_sweep.eigenvalues[i][np.isfinite(kd_sweep.eigenvalues[i])]
-        assert_allclose(np.array(positions), np.vstack([np.column_stack([values.real, values.imag]), np.column_stack([values.real, -values.imag])]), rtol=1e-6)
+        # drawn at (Re, -Im): +Im up in Rerun's y-down 2-D space; each eigenvalue and its conjugate
+        assert_allclose(np.array(positions), np.vstack([np.column_stack([values.real, -values.imag]), np.column_stack([values.real, values.imag])]), rtol=1e-6)
     for group, expected in (("frequency", kd_sweep.natural_frequencies_hz), ("damping", kd_sweep.damping_ratios)):
         rows = components(path, f"/sweep/campbell/{group}", "Scalars:scalars", "kd")
         assert_allclose(np.array([rows[i] for i in range(21)], dtype=float), expected, rtol=1e-12)

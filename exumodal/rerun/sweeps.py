@@ -18,8 +18,8 @@ poles and shows the point's parameters and modal table.
 ``<entity>/point``                 the point's parameters and modes (markdown) on the timeline
 =================================  ==========================================================
 
-The 2-D views are Rerun's 2-D space, whose y axis points down: the root
-locus is symmetric about the real axis, so its picture is the same.
+The root locus is drawn in Rerun's 2-D space, whose y axis points down, at
+(Re lambda, -Im lambda) (:func:`complex_plane`): so that +Im is up on the screen.
 """
 
 from os import PathLike
@@ -58,9 +58,15 @@ def _segments(values, row_length):
     return [run for run in np.split(finite, np.flatnonzero(breaks) + 1) if len(run)]
 
 
+def complex_plane(values):
+    """The 2-D positions of eigenvalues in the root locus: (Re, -Im), +Im up in Rerun's y-down 2-D space."""
+    values = np.asarray(values)
+    return np.column_stack([values.real, -values.imag])
+
+
 def _conjugates(values):
-    """The points (Re, Im) of eigenvalues and of their conjugates."""
-    return np.vstack([np.column_stack([values.real, values.imag]), np.column_stack([values.real, -values.imag])])
+    """The positions of eigenvalues and of their conjugates."""
+    return np.vstack([complex_plane(values), complex_plane(np.conj(values))])
 
 
 def _bounds(values):
@@ -80,7 +86,7 @@ def _log_root_locus(stream, entity, result, timeline):
     strips, colours = [], []
     for mode in range(eigenvalues.shape[1]):
         for run in _segments(eigenvalues[:, mode], row_length):
-            strips += [np.column_stack([eigenvalues[run, mode].real, sign * eigenvalues[run, mode].imag]) for sign in (1, -1)]
+            strips += [complex_plane(eigenvalues[run, mode]), complex_plane(np.conj(eigenvalues[run, mode]))]
             colours += [PALETTE[mode % len(PALETTE)]] * 2
     if strips:
         stream.log(f"{entity}/root_locus/loci", rr.LineStrips2D(strips, colors=colours, radii=rr.Radius.ui_points(1.5)), static=True)
