@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import exudyn as exu
 import numpy as np
+import threadpoolctl
 from tqdm import tqdm
 
 from .checks import positive_number
@@ -49,6 +50,8 @@ from .tracking import follow
 
 #: the default relative tolerance of a refined stability boundary
 BOUNDARY_TOLERANCE = 1e-6
+# the BLAS thread limit of a worker process of the default pool (kept for the process's life)
+_blas_limit = None
 
 
 class SerialExecutor(concurrent.futures.Executor):
@@ -349,6 +352,15 @@ def _check_picklable(owner, builder, executor):
         raise InputTypeError(f"{owner}: a builder defined in an interactive session cannot be loaded by {context.get_start_method()} workers: {advice}")
 
 
+def _start_worker(initializer):
+    """Start a worker of the default pool: one BLAS thread (the workers are the parallelism: two OpenBLAS threads per
+    process on a busy 2-core machine made the small dense kernels of a sweep several times slower), then ``initializer``."""
+    global _blas_limit
+    _blas_limit = threadpoolctl.threadpool_limits(limits=1, user_api="blas")
+    if initializer is not None:
+        initializer()
+
+
 def default_executor(count, initializer=None):
     """The executor ``sweep`` uses by default for ``count`` points.
 
@@ -363,8 +375,9 @@ def default_executor(count, initializer=None):
     -------
     concurrent.futures.Executor
         A ``ProcessPoolExecutor`` of up to one worker per core (started by
-        forkserver, with exumodal preloaded, where the platform has it), or a
-        :class:`SerialExecutor` for a single point or core.
+        forkserver, with exumodal preloaded, where the platform has it; one
+        BLAS thread per worker), or a :class:`SerialExecutor` for a single
+        point or core.
     """
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     workers = min(cores, count)
@@ -374,7 +387,7 @@ def default_executor(count, initializer=None):
     context = multiprocessing.get_context("forkserver" if "forkserver" in methods else methods[0])
     if context.get_start_method() == "forkserver":
         context.set_forkserver_preload(["exumodal"])
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=initializer)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(initializer,))
 
 
 class _Runner:
@@ -562,8 +575,9 @@ def sweep(
         False: the classical mechanics-only analysis.
     executor : concurrent.futures.Executor, optional
         Where the points run: default a ``ProcessPoolExecutor`` of one worker
-        per core (forkserver, exumodal preloaded; a :class:`SerialExecutor`
-        for one point or core), shut down afterwards; a given executor is
+        per core (:func:`default_executor`: forkserver, exumodal preloaded,
+        one BLAS thread per worker; a :class:`SerialExecutor` for one point
+        or core), shut down afterwards; a given executor is
         left running, e.g. ``dask.distributed.Client(...).get_executor()``.
         The results do not depend on it.
     boundary_tolerance : float or None, optional

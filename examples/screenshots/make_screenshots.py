@@ -1,7 +1,8 @@
-"""The README's screenshots: the radar's satellite pass and a mode shape of the flexible arm, as the Rerun viewer shows them.
+"""The README's screenshots: the radar's satellite pass, a mode shape of the flexible arm and the sweep of its
+tip-sensed loop, as the Rerun viewer shows them.
 
 Run from the clone: ``python examples/screenshots/make_screenshots.py`` writes ``radar_pass.rrd``,
-``flexible_arm_modes.rrd`` and their PNGs beside this script. The viewer renders on a virtual
+``flexible_arm_modes.rrd``, ``flexible_arm_sweep.rrd`` and their PNGs beside this script. The viewer renders on a virtual
 display with Mesa's software Vulkan driver: it needs ``xvfb-run`` (Debian packages xvfb, xauth,
 mesa-vulkan-drivers; ``.ci/run`` installs them).
 """
@@ -32,31 +33,39 @@ def screenshot(rrd, png, window=WINDOW):
     return Path(png)
 
 
+def example(name):
+    """The example ``examples/<name>.py``, loaded as a module."""
+    spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def radar_pass(rrd):
     """examples/radar.py's tracked satellite pass, with the satellite and the dish's line of sight."""
-    spec = importlib.util.spec_from_file_location("example_radar", EXAMPLES / "radar.py")
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    example.main(rrd=rrd)
+    example("radar").main(rrd=rrd)
     return Path(rrd)
 
 
 def arm_modes(rrd, modes=(2,)):
     """The first bending mode (mode 2) of examples/flexible_arm.py's arm, animated."""
-    spec = importlib.util.spec_from_file_location("example_flexible_arm", EXAMPLES / "flexible_arm.py")
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
     container = exu.SystemContainer()
     mbs = container.AddSystem()
-    flexible_arm.build(mbs, **example.PARAMETERS)
+    flexible_arm.build(mbs, **example("flexible_arm").PARAMETERS)
     result = exumodal.modal_analysis(mbs, n_modes=4)
     exumodal.log_modes(result, mbs, rrd, modes=list(modes), entity="flexible_arm")
     return Path(rrd)
 
 
+def arm_sweep(rrd):
+    """examples/flexible_arm_sweep.py: the tip-sensed loop's root locus and Campbell diagram over kp."""
+    example("flexible_arm_sweep").main(rrd=rrd)
+    return Path(rrd)
+
+
 def main(folder=HERE):
     folder = Path(folder)
-    for name, make in (("radar_pass", radar_pass), ("flexible_arm_modes", arm_modes)):
+    for name, make in (("radar_pass", radar_pass), ("flexible_arm_modes", arm_modes), ("flexible_arm_sweep", arm_sweep)):
         print(screenshot(make(folder / f"{name}.rrd"), folder / f"{name}.png"))
 
 
