@@ -383,7 +383,7 @@ def sweep_json(result, rrd):
 
 def _sweep_table(result):
     """The text output: per point its varying parameters, stability, max Re lambda and the tracked modes' f_n."""
-    varying = list(result.axes) or [name for name in result.points[0] if any(p[name] != result.points[0][name] for p in result.points)]
+    varying = result.varying
     shown = min(_SHOWN_MODES, result.eigenvalues.shape[1])
     header = f"{'point':>5}  " + "  ".join(f"{name:>12}" for name in varying) + f"  {'stable':>8}  {'max Re lambda':>13}"
     header += "".join(f"  {f'f_n{mode + 1} [Hz]':>11}" for mode in range(shown))

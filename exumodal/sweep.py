@@ -195,8 +195,17 @@ class SweepResult(Frequencies):
         """Per point, the largest Re lambda of its modes [1/s] (> 0: a mode grows); NaN where the point failed."""
         return np.array([np.nan if r is None else float(np.max(r.eigenvalues.real, initial=-np.inf)) for r in self.results])
 
+    @property
+    def varying(self):
+        """The names of the parameters that vary: a grid's axes, or those that differ between a list's points."""
+        return _varying(self.points, self.axes)
+
     def __len__(self):
         return len(self.points)
+
+
+def _varying(points, axes):
+    return list(axes) or [name for name in points[0] if any(point.get(name) != points[0][name] for point in points)]
 
 
 @dataclass(frozen=True)
@@ -640,8 +649,7 @@ def sweep(
             bar.close()
         if own:
             executor.shutdown(cancel_futures=True)
-    varying = list(axes) or [name for name in points[0] if any(point.get(name) != points[0][name] for point in points)]
-    _warn_once_per_kind(owner, runner.warnings, len(points), varying)
+    _warn_once_per_kind(owner, runner.warnings, len(points), _varying(points, axes))
     order = np.full((len(points), count), -1)
     eigenvalues = np.full((len(points), count), np.nan, dtype=complex)
     for i, (result, point_tracks) in enumerate(zip(results, tracks)):

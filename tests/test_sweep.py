@@ -128,6 +128,23 @@ def test_tip_sensed_arm_boundary_against_a_direct_bisection():
     assert 0 < value.real < 1e-4 * abs(value)
 
 
+def test_non_collocated_boundary_against_the_companion_matrix(dask_executor):
+    """examples/two_mass_noncollocated.py (the README's Dask example) turns unstable as kd rises: the boundary equals the
+    root of max Re lambda of the hand-assembled matrices' companion matrix (numpy eigvals, scipy brentq), 1e-6."""
+    from helpers import chain_matrices, companion_eigenvalues
+
+    def growth(kd):
+        M, D, K = chain_matrices([1.0, 0.5], [100.0, 50.0], [0.4, 0.4])
+        K[1, 0] += 40.0
+        D[1, 0] += kd
+        return np.max(companion_eigenvalues(M, D, K).real)
+
+    model = Path(__file__).resolve().parents[1] / "examples" / "two_mass_noncollocated.py"
+    result = exumodal.sweep(model, {"kd": np.linspace(0.0, 2.0, 21)}, at="static", executor=dask_executor)
+    (boundary,) = result.boundaries
+    assert_allclose(boundary.value, scipy.optimize.brentq(growth, 0.5, 2.0, xtol=1e-12), rtol=1e-6)
+
+
 def _square(x):
     return x * x
 

@@ -179,7 +179,7 @@ def _point_text(result, i):
 def _boundary_text(result):
     if not result.boundaries:
         return "no change of stability"
-    varying = list(result.axes) or [name for name in result.points[0] if any(p[name] != result.points[0][name] for p in result.points)]
+    varying = result.varying
     lines = ["| along | stable end | unstable end | tracked modes going unstable (f_d) |", "|---|---|---|---|"]
     for boundary in result.boundaries:
         ends = [_describe({name: end[name] for name in varying}) for end in (boundary.stable, boundary.unstable)]
