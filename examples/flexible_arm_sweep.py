@@ -41,9 +41,14 @@ def classical_modes():
 
 def main(rrd="flexible_arm_sweep.rrd", gains=GAINS):
     result = exumodal.sweep(flexible_arm, {**LOOP, "kp": gains}, n_modes=N_MODES)
-    exumodal.rerun.log_sweep(result, rrd, entity="tip_loop")
     (boundary,) = result.boundaries
     (mode,) = boundary.modes
+    # the root locus and Campbell diagram of the modes the gain moves (f_n changes by more than 5 %): the arm's swing
+    # and first bending mode, which merge in frequency where the loop turns unstable
+    frequencies = result.natural_frequencies_hz
+    with np.errstate(invalid="ignore", divide="ignore"):
+        moving = np.flatnonzero(np.nanmax(frequencies, axis=0) > 1.05 * np.nanmin(frequencies, axis=0)) + 1
+    exumodal.rerun.log_sweep(result, rrd, entity="tip_loop", modes=moving.tolist())
     (onset,) = boundary.eigenvalues
     start = result.results[0]
     shape = start.shapes[:, result.order[0, mode]]

@@ -84,3 +84,18 @@ def test_rerun_off_writes_nothing(kd_sweep, tmp_path, monkeypatch):
     with pytest.warns(exumodal.RerunDisabledWarning):
         log_sweep(kd_sweep, tmp_path / "off.rrd")
     assert not (tmp_path / "off.rrd").exists()
+
+
+def test_modes_selects_what_is_drawn(kd_sweep, tmp_path):
+    """modes=[2]: the Campbell series and the loci are tracked mode 2's only (its values, its name)."""
+    path = tmp_path / "one.rrd"
+    log_sweep(kd_sweep, path, modes=[2])
+    (names,) = components(path, "/sweep/campbell/frequency", "SeriesLines:names", "kd").values()
+    assert names == ["mode 2"]
+    rows = components(path, "/sweep/campbell/frequency", "Scalars:scalars", "kd")
+    assert_allclose(np.array([rows[i] for i in range(21)], dtype=float)[:, 0], kd_sweep.natural_frequencies_hz[:, 1], rtol=1e-12)
+    poles = components(path, "/sweep/root_locus/poles", "Points2D:positions", "kd")
+    assert sorted(poles) == list(range(9, 21))  # mode 2 exists behind critical damping (kd = 16.8) only
+    for bad, match in (([3], "tracked mode numbers 1 ... 2"), ("2", "a sequence")):
+        with pytest.raises((exumodal.ParameterError, exumodal.InputTypeError), match=match):
+            log_sweep(kd_sweep, tmp_path / "bad.rrd", modes=bad)

@@ -22,13 +22,14 @@ The root locus is drawn in Rerun's 2-D space, whose y axis points down, at
 (Re lambda, -Im lambda) (:func:`complex_plane`): so that +Im is up on the screen.
 """
 
+import numbers
 from os import PathLike
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..errors import InputTypeError
+from ..errors import InputTypeError, ParameterError
 from .streams import add_views, entity_path, open_file
 
 #: the first and last colour of the sweep's points (dark blue to yellow), and the tracks' colours
@@ -79,9 +80,10 @@ def _bounds(values):
     return (left - margin, right + margin), (-height - margin, height + margin)
 
 
-def _log_root_locus(stream, entity, result, timeline):
+def _log_root_locus(stream, entity, result, timeline, modes):
     """The loci, the points and the axes (static), the poles of each point on the timeline; returns the visual bounds."""
-    eigenvalues = result.eigenvalues
+    shown = np.isin(np.arange(result.eigenvalues.shape[1]), modes)
+    eigenvalues = np.where(shown[None, :], result.eigenvalues, np.nan)
     row_length = result.shape[-1] if result.axes else len(result)
     strips, colours = [], []
     for mode in range(eigenvalues.shape[1]):
@@ -111,12 +113,12 @@ def _log_root_locus(stream, entity, result, timeline):
     return bounds
 
 
-def _log_campbell(stream, entity, result, timeline):
-    names = [f"mode {mode + 1}" for mode in range(result.eigenvalues.shape[1])]
+def _log_campbell(stream, entity, result, timeline, modes):
+    names = [f"mode {mode + 1}" for mode in modes]
     index = rr.TimeColumn(timeline, sequence=np.arange(len(result)))
     for group, values in (("frequency", result.natural_frequencies_hz), ("damping", result.damping_ratios)):
-        stream.log(f"{entity}/campbell/{group}", rr.SeriesLines(names=names, colors=[PALETTE[m % len(PALETTE)] for m in range(len(names))]), static=True)
-        stream.send_columns(f"{entity}/campbell/{group}", indexes=[index], columns=rr.Scalars.columns(scalars=values))
+        stream.log(f"{entity}/campbell/{group}", rr.SeriesLines(names=names, colors=[PALETTE[m % len(PALETTE)] for m in modes]), static=True)
+        stream.send_columns(f"{entity}/campbell/{group}", indexes=[index], columns=rr.Scalars.columns(scalars=values[:, modes]))
 
 
 def _fractional_index(values, value):
@@ -188,17 +190,17 @@ def _boundary_text(result):
     return "\n".join(lines)
 
 
-def log_sweep_views(stream, result, entity):
+def log_sweep_views(stream, result, entity, modes):
     """Log a sweep into ``stream`` under ``entity`` and return its layout (a blueprint container); see :func:`log_sweep`."""
     timeline = timeline_of(result)
-    bounds = _log_root_locus(stream, entity, result, timeline)
+    bounds = _log_root_locus(stream, entity, result, timeline, modes)
     visual = None if bounds is None else rrb.VisualBounds2D(x_range=bounds[0], y_range=bounds[1])
     views = [rrb.Spatial2DView(origin=f"/{entity}/root_locus", name=f"{entity}: root locus (Re, Im lambda [1/s])", visual_bounds=visual)]
     if len(result.axes) == 2:
         _log_stability_map(stream, entity, result, timeline)
         views.append(rrb.Spatial2DView(origin=f"/{entity}/stability_map", name=f"{entity}: stability map (max Re lambda), boundaries"))
     else:
-        _log_campbell(stream, entity, result, timeline)
+        _log_campbell(stream, entity, result, timeline, modes)
         views += [
             rrb.TimeSeriesView(origin=f"/{entity}/campbell/frequency", name=f"{entity}: natural frequency f_n [Hz] along {timeline}"),
             rrb.TimeSeriesView(origin=f"/{entity}/campbell/damping", name=f"{entity}: damping ratio zeta along {timeline}"),
@@ -216,7 +218,7 @@ def log_sweep_views(stream, result, entity):
     return rrb.Horizontal(rrb.Vertical(*views), texts, column_shares=[3, 2], name=entity), timeline
 
 
-def log_sweep(result, rrd_or_stream, *, entity="sweep"):
+def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None):
     """Write a parameter sweep to a Rerun file or stream: root locus, Campbell diagram or stability map, each point's modes.
 
     Parameters
@@ -229,6 +231,10 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep"):
         stream's default blueprint.
     entity : str, optional
         Entity path of the sweep, default ``"sweep"``.
+    modes : sequence of int, optional
+        The tracked modes (1 = ``result.eigenvalues[:, 0]``) drawn in the
+        root locus and the Campbell diagram; default all. Each point's table
+        lists all.
     """
     from ..sweep import SweepResult  # (the sweep module imports exumodal's solvers; this one only draws)
 
@@ -236,6 +242,17 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep"):
     if not isinstance(result, SweepResult):
         raise InputTypeError(f"{owner}: result must be an exumodal.SweepResult, got {type(result).__name__}")
     entity = entity_path(owner, "entity", entity)
+    count = result.eigenvalues.shape[1]
+    if modes is None:
+        modes = list(range(count))
+    else:
+        if isinstance(modes, (str, bytes)) or not hasattr(modes, "__iter__"):
+            raise InputTypeError(f"{owner}: modes must be a sequence of tracked mode numbers 1 ... {count}, got {modes!r}")
+        modes = list(modes)
+        for number in modes:
+            if isinstance(number, bool) or not isinstance(number, numbers.Integral) or not 1 <= number <= count:
+                raise ParameterError(f"{owner}: modes must be tracked mode numbers 1 ... {count}, got {number!r}")
+        modes = [int(number) - 1 for number in modes]
     if isinstance(rrd_or_stream, rr.RecordingStream):
         stream, path = rrd_or_stream, None
     elif isinstance(rrd_or_stream, (str, PathLike)):
@@ -245,7 +262,7 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep"):
     else:
         raise InputTypeError(f"{owner}: rrd_or_stream must be a file path or a rerun.RecordingStream, got {type(rrd_or_stream).__name__}")
     try:
-        layout, timeline = log_sweep_views(stream, result, entity)
+        layout, timeline = log_sweep_views(stream, result, entity, modes)
         add_views(stream, layout, timeline=timeline)
     finally:
         if path is not None:
