@@ -93,3 +93,13 @@ def test_command_line_section_names_every_option(capsys):
     start = README.index("\n## Command line\n")
     documented = README[start : README.index("\n## ", start + 1)]
     assert [option for option in sorted(options) if f"`{option}" not in documented and f"[{option}" not in documented] == []
+
+
+def test_static_json_is_clean_and_names_the_boundary(tmp_path):
+    """--at static (Exudyn's static solver in each worker): stdout is JSON only; examples/two_mass_noncollocated.py turns
+    unstable at kd = 1.16543 (test_sweep.py's companion-matrix root), tracked mode 2 going unstable."""
+    done = run(str(ROOT / "examples" / "two_mass_noncollocated.py"), "--param", "kd=0:2:5", "--at", "static", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (boundary,) = json.loads(done.stdout)["boundaries"]
+    assert boundary["along"] == "kd" and boundary["refined"] and len(boundary["modes"]) == 1
+    assert_allclose(boundary["value"], 1.1654262, rtol=1e-6)
