@@ -390,7 +390,7 @@ def _sweep_table(result):
     rows = [header, "-" * len(header)]
     frequencies = result.natural_frequencies_hz
     for i, (point, stable, peak) in enumerate(zip(result.points, result.is_stable, result.max_real_parts)):
-        values = "  ".join(f"{point[name]:>12.6g}" if isinstance(point[name], float) else f"{point[name]!r:>12}" for name in varying)
+        values = "  ".join(f"{point.get(name):>12.6g}" if isinstance(point.get(name), float) else f"{point.get(name)!r:>12}" for name in varying)
         verdict = {True: "yes", False: "NO", None: "failed"}[stable]
         modes = "".join(f"  {value:>11.5g}" if math.isfinite(value) else f"  {'-':>11}" for value in frequencies[i, :shown])
         rows.append(f"{i:>5}  {values}  {verdict:>8}  {peak:>13.5g}{modes}")
@@ -398,7 +398,7 @@ def _sweep_table(result):
         rows.append(f"(f_n of the first {shown} of {result.eigenvalues.shape[1]} tracked modes; --json has all, --n-modes fewer)")
     for boundary in result.boundaries:
         along = f"along {boundary.axis}" if boundary.axis else "along the path"
-        where = f"{boundary.axis} = {boundary.value:.8g}" if boundary.axis else ", ".join(f"{name} = {boundary.unstable[name]:.8g}" for name in varying)
+        where = f"{boundary.axis} = {boundary.value:.8g}" if boundary.axis else ", ".join(f"{name} = {boundary.unstable[name]:.8g}" for name in varying if name in boundary.unstable)
         modes = ", ".join(
             (f"tracked mode {mode + 1}" if mode >= 0 else "a mode without a track")
             + (f" (f_d {value.imag / (2 * math.pi):.5g} Hz)" if value.imag else f" (real lambda {value.real:.3g})")

@@ -438,6 +438,8 @@ def _warn_once_per_kind(owner, said, count, varying):
 
 def _midpoint(lower, upper):
     """The point halfway between two points (numbers interpolated, integers halved down); None if they differ otherwise."""
+    if lower.keys() != upper.keys():
+        return None
     middle = {}
     for name, a in lower.items():
         b = upper[name]
@@ -454,6 +456,8 @@ def _midpoint(lower, upper):
 
 def _narrow(lower, upper, tolerance):
     """True if every parameter in which two points differ is within the tolerance (relative; integers: adjacent)."""
+    if lower.keys() != upper.keys():
+        return False
     for name, a in lower.items():
         b = upper[name]
         if a == b:

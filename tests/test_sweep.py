@@ -292,3 +292,11 @@ def test_a_lambda_cannot_go_to_a_process_pool_but_runs_serially():
             exumodal.sweep(builder, {"kp": [1.0, 2.0]}, executor=pool)
     result = exumodal.sweep(builder, {"kp": [1.0, 2.0]}, executor=exumodal.SerialExecutor())
     assert_allclose(result.damped_frequencies[:, 0], np.sqrt([101.0, 102.0]), rtol=1e-12)
+
+
+def test_a_path_whose_points_name_other_parameters():
+    """Points that set different parameters (kp, then kd): the change of stability is reported, not bisected."""
+    points = [dict(ONE_DOF, kp=0.0), {key: value for key, value in ONE_DOF.items() if key != "kp"} | {"kd": -20.0}]
+    result = exumodal.sweep(one_dof, points, executor=exumodal.SerialExecutor())
+    (boundary,) = result.boundaries
+    assert not boundary.refined and boundary.unstable == points[1] and boundary.stable == points[0]

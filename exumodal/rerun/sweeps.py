@@ -184,7 +184,7 @@ def _boundary_text(result):
     varying = result.varying
     lines = ["| along | stable end | unstable end | tracked modes going unstable (f_d) |", "|---|---|---|---|"]
     for boundary in result.boundaries:
-        ends = [_describe({name: end[name] for name in varying}) for end in (boundary.stable, boundary.unstable)]
+        ends = [_describe({name: end[name] for name in varying if name in end}) for end in (boundary.stable, boundary.unstable)]
         modes = ", ".join(f"{m + 1} ({v.imag / (2 * np.pi):.4g} Hz)" if m >= 0 else "a new mode" for m, v in zip(boundary.modes, boundary.eigenvalues))
         lines.append(f"| {boundary.axis or 'the path'} | {ends[0]} | {ends[1]} | {modes} |")
     return "\n".join(lines)
