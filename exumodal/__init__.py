@@ -19,7 +19,8 @@ from .linearize import CoordinateLabel, LinearizedSystem, linearize
 from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
-from .sweep import Boundary, SerialExecutor, SweepFailure, SweepResult, sweep
+from .boundaries import Boundary
+from .sweep import SerialExecutor, SweepFailure, SweepResult, sweep
 from .tracking import mac, track_modes
 from .transient import TimeHistory, simulate
 from .verify import verify

@@ -20,114 +20,30 @@ parameters, never a system:
 
 The modes of neighbouring points are tracked (:mod:`exumodal.tracking`):
 along a grid's last axis from point to point, and from the first point of a
-row to the first point of the row before.
+row to the first point of the row before. Where the points run:
+:mod:`exumodal.executors`; the stability boundaries: :mod:`exumodal.boundaries`.
 """
 
 import concurrent.futures
-import importlib
 import itertools
-import multiprocessing
-import numbers
 import os
-import pickle
 import sys
 import types
 import warnings
 from dataclasses import dataclass
 
-import exudyn as exu
 import numpy as np
-import threadpoolctl
 from tqdm import tqdm
 
+from .boundaries import BOUNDARY_TOLERANCE, brackets_of, boundary_of, refine
 from .checks import positive_number
-from .eigen import solve_modes
-from .errors import InputTypeError, ParameterError, one_line
-from .linearize import linearize
-from .results import Frequencies, ModalResult
-from .scripts import build_model, builder_parameters, load_model
+from .errors import InputTypeError, ParameterError
+from .executors import Builder, Runner, SerialExecutor, SweepFailure, check_picklable, default_executor, describe
+from .results import Frequencies
+from .scripts import builder_parameters, load_model
 from .tracking import follow
 
-#: the default relative tolerance of a refined stability boundary
-BOUNDARY_TOLERANCE = 1e-6
-# the BLAS thread limit of a worker process of the default pool (kept for the process's life)
-_blas_limit = None
-
-
-class SerialExecutor(concurrent.futures.Executor):
-    """An executor that runs each call at once in this process: a plain loop, for debugging and for builders that cannot be pickled."""
-
-    def submit(self, fn, /, *args, **kwargs):
-        future = concurrent.futures.Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except BaseException as error:  # the caller sees it from future.result(), as from any executor
-            future.set_exception(error)
-        return future
-
-
-@dataclass(frozen=True)
-class SweepFailure:
-    """A point whose analysis failed.
-
-    Attributes
-    ----------
-    index : int or None
-        The point's index in ``SweepResult.points``; None for a point of a
-        boundary's bisection.
-    point : dict
-        Its parameters.
-    error : str
-        What failed, one line: the exception's kind and message.
-    """
-
-    index: int | None
-    point: dict
-    error: str
-
-    def __str__(self):
-        where = "a bisection point" if self.index is None else f"point {self.index}"
-        return f"{where} ({_describe(self.point)}): {self.error}"
-
-
-@dataclass(frozen=True)
-class Boundary:
-    """Where the loop turns unstable (or stable) along an axis of the grid or along a path of points.
-
-    Attributes
-    ----------
-    axis : str or None
-        The parameter that varies along the grid line; None along a path of
-        points (all numeric parameters that differ are interpolated).
-    stable, unstable : dict
-        The parameters of the bracket's ends: stable and unstable. Refined
-        by bisection, they differ by at most the tolerance (relative) in
-        each varying parameter.
-    modes : tuple of int
-        The tracked modes (columns of ``SweepResult.eigenvalues``) that are
-        unstable at the bracket's unstable end; -1 for a mode no track leads to.
-    eigenvalues : tuple of complex
-        Their eigenvalues there [1/s].
-    refined : bool
-        True if bisected to the tolerance; False if not asked for, not
-        possible (a parameter that is not a number) or stopped by a failing
-        point (in ``SweepResult.failures``).
-    """
-
-    axis: str | None
-    stable: dict
-    unstable: dict
-    modes: tuple
-    eigenvalues: tuple
-    refined: bool
-
-    @property
-    def value(self):
-        """The boundary's value of ``axis``: the middle of the bracket (None along a path)."""
-        if self.axis is None:
-            return None
-        return (self.stable[self.axis] + self.unstable[self.axis]) / 2
-
+__all__ = ["SerialExecutor", "SweepFailure", "SweepResult", "default_executor", "sweep"]
 
 @dataclass(frozen=True)
 class SweepResult(Frequencies):
@@ -208,60 +124,11 @@ def _varying(points, axes):
     return list(axes) or [name for name in points[0] if any(point.get(name) != points[0][name] for point in points)]
 
 
-@dataclass(frozen=True)
-class _Builder:
-    """What the workers build a point from: a script path, an importable module's name, or a function."""
-
-    script: str | None = None
-    module: str | None = None
-    function: object = None
-
-    def build(self, mbs, point):
-        if self.function is not None:
-            return self.function(mbs, **point)
-        module = load_model(self.script) if self.script is not None else importlib.import_module(self.module)
-        return build_model(module, mbs, **point)
-
-
-@dataclass(frozen=True)
-class _Outcome:
-    """A worker's answer: the modes or the error, and the warnings the analysis raised as (category, message)."""
-
-    result: ModalResult | None
-    error: str | None
-    warnings: tuple
-
-
-def _analyse(builder, point, options):
-    """Build, linearize and solve one point (in a worker); every error and warning is returned, not raised."""
-    result = error = None
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            container = exu.SystemContainer()
-            mbs = container.AddSystem()
-            builder.build(mbs, point)
-            lin = linearize(mbs, at=options["at"], include_controllers=options["include_controllers"])
-            result = solve_modes(lin, n_modes=options["n_modes"])
-        except Exception as failure:  # any error of the builder, Exudyn or the solve belongs to this point only
-            error = f"{type(failure).__name__}: {one_line(failure)}"
-    said = tuple((_picklable_category(w.category), str(w.message)) for w in caught)
-    return _Outcome(result=result, error=error, warnings=said)
-
-
-def _picklable_category(category):
-    try:
-        pickle.dumps(category)
-        return category
-    except Exception:  # a warning class defined where the caller cannot import it
-        return UserWarning
-
-
 def _resolve_model(owner, model):
-    """(the _Builder, its parameter names, whether it takes any name) of a script path, a module or a function."""
+    """(the Builder, its parameter names, whether it takes any name) of a script path, a module or a function."""
     if isinstance(model, (str, os.PathLike)):
         module = load_model(model)
-        builder = _Builder(script=os.path.abspath(model))
+        builder = Builder(script=os.path.abspath(model))
     elif isinstance(model, types.ModuleType):
         module = model
         if not callable(getattr(model, "build", None)):
@@ -269,10 +136,10 @@ def _resolve_model(owner, model):
         importable = sys.modules.get(model.__name__) is model
         if not importable and getattr(model, "__file__", None) is None:
             raise InputTypeError(f"{owner}: model {model.__name__} is neither importable nor a file: pass its builder function")
-        builder = _Builder(module=model.__name__) if importable else _Builder(script=model.__file__)
+        builder = Builder(module=model.__name__) if importable else Builder(script=model.__file__)
     elif callable(model):
         module = types.SimpleNamespace(build=model)
-        builder = _Builder(function=model)
+        builder = Builder(function=model)
     else:
         raise InputTypeError(
             f"{owner}: model must be a model script (a path), a module with build(mbs, **parameters) or a builder function, "
@@ -342,207 +209,15 @@ def _parents(shape, is_grid):
     return parents
 
 
-def _describe(point):
-    return ", ".join(f"{name}={value:g}" if isinstance(value, float) else f"{name}={value!r}" for name, value in point.items())
-
-
-def _check_picklable(owner, builder, executor):
-    """A process pool pickles the builder by reference: say before any work if its workers cannot load it."""
-    if not isinstance(executor, concurrent.futures.ProcessPoolExecutor) or builder.function is None:
-        return
-    advice = "use a model script (a path), an importable module or function, or executor=exumodal.SerialExecutor()"
-    try:
-        pickle.dumps(builder.function)
-    except Exception as error:
-        raise InputTypeError(f"{owner}: the builder cannot be sent to the worker processes ({one_line(error)}): {advice}") from error
-    context = getattr(executor, "_mp_context", None)  # no public accessor
-    interactive = getattr(builder.function, "__module__", None) == "__main__" and not hasattr(sys.modules["__main__"], "__file__")
-    if interactive and context is not None and context.get_start_method() != "fork":
-        raise InputTypeError(f"{owner}: a builder defined in an interactive session cannot be loaded by {context.get_start_method()} workers: {advice}")
-
-
-def _start_worker(initializer):
-    """Start a worker of the default pool: one BLAS thread (the workers are the parallelism: two OpenBLAS threads per
-    process on a busy 2-core machine made the small dense kernels of a sweep several times slower), then ``initializer``."""
-    global _blas_limit
-    _blas_limit = threadpoolctl.threadpool_limits(limits=1, user_api="blas")
-    if initializer is not None:
-        initializer()
-
-
-def default_executor(count, initializer=None):
-    """The executor ``sweep`` uses by default for ``count`` points.
-
-    Parameters
-    ----------
-    count : int
-        The number of points.
-    initializer : callable, optional
-        Called in each worker process as it starts (an importable function).
-
-    Returns
-    -------
-    concurrent.futures.Executor
-        A ``ProcessPoolExecutor`` of up to one worker per core (started by
-        forkserver, with exumodal preloaded, where the platform has it; one
-        BLAS thread per worker), or a :class:`SerialExecutor` for a single
-        point or core.
-    """
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    workers = min(cores, count)
-    if workers < 2:
-        return SerialExecutor()
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else methods[0])
-    if context.get_start_method() == "forkserver":
-        context.set_forkserver_preload(["exumodal"])
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(initializer,))
-
-
-class _Runner:
-    """Submits points to the executor, collects their outcomes and warnings, counts them in the progress bar."""
-
-    def __init__(self, executor, builder, options, bar):
-        self.executor, self.builder, self.options, self.bar = executor, builder, options, bar
-        self.warnings = []  # (category, message, point), in the order of the points
-
-    def run(self, points):
-        """The outcome of each point, in order."""
-        futures = {self.executor.submit(_analyse, self.builder, point, self.options): i for i, point in enumerate(points)}
-        if self.bar is not None and len(futures) > self.bar.total - self.bar.n:
-            self.bar.total = self.bar.n + len(futures)
-            self.bar.refresh()
-        outcomes = [None] * len(points)
-        for future in concurrent.futures.as_completed(futures):
-            i = futures[future]
-            try:
-                outcomes[i] = future.result()
-            except Exception as error:  # the executor failed (a worker died, the builder did not unpickle)
-                outcomes[i] = _Outcome(result=None, error=f"{type(error).__name__}: {one_line(error) or 'the worker failed'}", warnings=())
-            if self.bar is not None:
-                self.bar.update(1)
-        self.warnings += [(category, message, point) for point, outcome in zip(points, outcomes) for category, message in outcome.warnings]
-        return outcomes
-
-
 def _warn_once_per_kind(owner, said, count, varying):
     """One warning per kind of warning the points raised, naming how many points and the first few (by the parameters that vary)."""
     by_kind = {}
     for category, message, point in said:
         by_kind.setdefault(category, []).append((message, point))
     for category, items in by_kind.items():
-        points = list({_describe({name: point[name] for name in varying if name in point}): None for _, point in items})
+        points = list({describe({name: point[name] for name in varying if name in point}): None for _, point in items})
         shown = "; ".join(points[:3]) + (f"; and {len(points) - 3} more" if len(points) > 3 else "")
         warnings.warn(f"{owner}: at {len(points)} of {count} points ({shown}): {items[0][0]}", category, stacklevel=3)
-
-
-def _midpoint(lower, upper):
-    """The point halfway between two points (numbers interpolated, integers halved down); None if they differ otherwise."""
-    if lower.keys() != upper.keys():
-        return None
-    middle = {}
-    for name, a in lower.items():
-        b = upper[name]
-        if a == b:
-            middle[name] = a
-        elif all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in (a, b)):
-            middle[name] = (a + b) // 2
-        elif all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in (a, b)):
-            middle[name] = (a + b) / 2
-        else:
-            return None
-    return middle
-
-
-def _narrow(lower, upper, tolerance):
-    """True if every parameter in which two points differ is within the tolerance (relative; integers: adjacent)."""
-    if lower.keys() != upper.keys():
-        return False
-    for name, a in lower.items():
-        b = upper[name]
-        if a == b:
-            continue
-        if not all(isinstance(v, numbers.Real) for v in (a, b)):
-            return False
-        if all(isinstance(v, numbers.Integral) for v in (a, b)):
-            if abs(a - b) > 1:
-                return False
-        elif abs(a - b) > tolerance * max(abs(a), abs(b)):
-            return False
-    return True
-
-
-@dataclass
-class _Bracket:
-    """A change of stability between two analysed points, narrowed by bisection."""
-
-    axis: str | None
-    stable: dict
-    unstable: dict
-    reference: int  # the grid point on the stable side, whose tracks name the mode
-    unstable_result: ModalResult
-    refined: bool = False
-    open: bool = True
-
-
-def _brackets(points, axes, shape, outcomes, stable):
-    """The first change of stability along each axis and grid line (or along a list's path)."""
-    found = []
-    if axes:
-        index = np.arange(len(points)).reshape(shape)
-        for axis, name in enumerate(axes):
-            lines = np.moveaxis(index, axis, -1).reshape(-1, shape[axis])
-            found += [(name, line) for line in lines]
-    else:
-        found = [(None, np.arange(len(points)))]
-    brackets = []
-    for name, line in found:
-        analysed = [int(i) for i in line if stable[i] is not None]
-        for a, b in zip(analysed, analysed[1:]):
-            if stable[a] != stable[b]:
-                s, u = (a, b) if stable[a] else (b, a)
-                brackets.append(_Bracket(name, points[s], points[u], s, outcomes[u].result))
-                break
-    return brackets
-
-
-def _refine(brackets, runner, tolerance, failures):
-    """Bisect the brackets to the tolerance, all open brackets' midpoints at a time."""
-    while True:
-        for bracket in brackets:
-            if bracket.open and _narrow(bracket.stable, bracket.unstable, tolerance):
-                bracket.open, bracket.refined = False, True
-        middles = [(bracket, _midpoint(bracket.stable, bracket.unstable)) for bracket in brackets if bracket.open]
-        for bracket, middle in middles:
-            if middle is None or middle in (bracket.stable, bracket.unstable):
-                bracket.open = False
-        middles = [(bracket, middle) for bracket, middle in middles if bracket.open]
-        if not middles:
-            return
-        for (bracket, middle), outcome in zip(middles, runner.run([middle for _, middle in middles])):
-            if outcome.result is None:
-                failures.append(SweepFailure(index=None, point=middle, error=outcome.error))
-                bracket.open = False
-            elif outcome.result.is_stable:
-                bracket.stable = middle
-            else:
-                bracket.unstable, bracket.unstable_result = middle, outcome.result
-
-
-def _boundary(bracket, tracks, count):
-    """A Boundary of a narrowed bracket, its unstable modes named by the tracks of the grid point on its stable side."""
-    result = bracket.unstable_result
-    matched, _ = follow(tracks[bracket.reference], result, count)  # modes without a track get numbers from count on
-    growing = [k for k, kind in enumerate(result.kinds) if kind == "unstable"]
-    modes = tuple(int(matched.columns[k]) if matched.columns[k] < count else -1 for k in growing)
-    return Boundary(
-        axis=bracket.axis,
-        stable=bracket.stable,
-        unstable=bracket.unstable,
-        modes=modes,
-        eigenvalues=tuple(complex(result.eigenvalues[k]) for k in growing),
-        refined=bracket.refined,
-    )
 
 
 def _progress(progress, total):
@@ -635,19 +310,19 @@ def sweep(
     options = dict(n_modes=n_modes, at=at, include_controllers=include_controllers)
     own = executor is None
     executor = default_executor(len(points)) if own else executor
-    _check_picklable(owner, builder, executor)
+    check_picklable(owner, builder, executor)
     bar = _progress(progress, len(points))
     try:
-        runner = _Runner(executor, builder, options, bar)
+        runner = Runner(executor, builder, options, bar)
         outcomes = runner.run(points)
         failures = [SweepFailure(index=i, point=point, error=o.error) for i, (point, o) in enumerate(zip(points, outcomes)) if o.result is None]
         results = tuple(outcome.result for outcome in outcomes)
         stable = tuple(None if result is None else result.is_stable for result in results)
         tracks, count = _tracks(results, _parents(shape, bool(axes)))
-        brackets = _brackets(points, axes, shape, outcomes, stable)
+        brackets = brackets_of(points, axes, shape, outcomes, stable)
         if boundary_tolerance is not None:
-            _refine(brackets, runner, boundary_tolerance, failures)
-        boundaries = tuple(_boundary(bracket, tracks, count) for bracket in brackets)
+            refine(brackets, runner, boundary_tolerance, failures)
+        boundaries = tuple(boundary_of(bracket, tracks, count) for bracket in brackets)
     finally:
         if bar is not None:
             bar.close()
