@@ -96,6 +96,6 @@ def test_modes_selects_what_is_drawn(kd_sweep, tmp_path):
     assert_allclose(np.array([rows[i] for i in range(21)], dtype=float)[:, 0], kd_sweep.natural_frequencies_hz[:, 1], rtol=1e-12)
     poles = components(path, "/sweep/root_locus/poles", "Points2D:positions", "kd")
     assert sorted(poles) == list(range(9, 21))  # mode 2 exists behind critical damping (kd = 16.8) only
-    for bad, match in (([3], "tracked mode numbers 1 ... 2"), ("2", "a sequence")):
+    for bad, match in (([3], "mode numbers 1 ... 2"), ("2", "a sequence of mode numbers")):
         with pytest.raises((exumodal.ParameterError, exumodal.InputTypeError), match=match):
             log_sweep(kd_sweep, tmp_path / "bad.rrd", modes=bad)

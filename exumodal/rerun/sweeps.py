@@ -22,14 +22,14 @@ The root locus is drawn in Rerun's 2-D space, whose y axis points down, at
 (Re lambda, -Im lambda) (:func:`complex_plane`): so that +Im is up on the screen.
 """
 
-import numbers
 from os import PathLike
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..errors import InputTypeError, ParameterError
+from ..errors import InputTypeError
+from .modes import _modes as mode_numbers
 from .streams import add_views, entity_path, open_file
 
 #: the first and last colour of the sweep's points (dark blue to yellow), and the tracks' colours
@@ -242,17 +242,7 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None):
     if not isinstance(result, SweepResult):
         raise InputTypeError(f"{owner}: result must be an exumodal.SweepResult, got {type(result).__name__}")
     entity = entity_path(owner, "entity", entity)
-    count = result.eigenvalues.shape[1]
-    if modes is None:
-        modes = list(range(count))
-    else:
-        if isinstance(modes, (str, bytes)) or not hasattr(modes, "__iter__"):
-            raise InputTypeError(f"{owner}: modes must be a sequence of tracked mode numbers 1 ... {count}, got {modes!r}")
-        modes = list(modes)
-        for number in modes:
-            if isinstance(number, bool) or not isinstance(number, numbers.Integral) or not 1 <= number <= count:
-                raise ParameterError(f"{owner}: modes must be tracked mode numbers 1 ... {count}, got {number!r}")
-        modes = [int(number) - 1 for number in modes]
+    modes = [number - 1 for number in mode_numbers(owner, modes, result.eigenvalues.shape[1])]  # checked as log_modes checks them
     if isinstance(rrd_or_stream, rr.RecordingStream):
         stream, path = rrd_or_stream, None
     elif isinstance(rrd_or_stream, (str, PathLike)):
