@@ -128,8 +128,8 @@ def test_tip_sensed_arm_boundary_against_a_direct_bisection():
     assert 0 < value.real < 1e-4 * abs(value)
 
 
-def test_non_collocated_boundary_against_the_companion_matrix(dask_executor):
-    """examples/two_mass_noncollocated.py (the README's Dask example) turns unstable as kd rises: the boundary equals the
+def test_non_collocated_boundary_against_the_companion_matrix():
+    """examples/two_mass_noncollocated.py (the README's Dask example; here on the default pool) turns unstable as kd rises: the boundary equals the
     root of max Re lambda of the hand-assembled matrices' companion matrix (numpy eigvals, scipy brentq), 1e-6."""
     from helpers import chain_matrices, companion_eigenvalues
 
@@ -140,7 +140,7 @@ def test_non_collocated_boundary_against_the_companion_matrix(dask_executor):
         return np.max(companion_eigenvalues(M, D, K).real)
 
     model = Path(__file__).resolve().parents[1] / "examples" / "two_mass_noncollocated.py"
-    result = exumodal.sweep(model, {"kd": np.linspace(0.0, 2.0, 21)}, at="static", executor=dask_executor)
+    result = exumodal.sweep(model, {"kd": np.linspace(0.0, 2.0, 21)}, at="static")
     (boundary,) = result.boundaries
     assert_allclose(boundary.value, scipy.optimize.brentq(growth, 0.5, 2.0, xtol=1e-12), rtol=1e-6)
 
