@@ -21,12 +21,16 @@ from .linearize import CoordinateLabel, LinearizedSystem, linearize
 from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
+from .boundaries import Boundary
+from .sweep import SerialExecutor, SweepFailure, SweepResult, sweep
+from .tracking import mac, track_modes
 from .transient import TimeHistory, simulate
 from .verify import verify
 
 __all__ = [
     "AccuracyWarning",
     "Actuator",
+    "Boundary",
     "ClosedLoopWarning",
     "CoordinateLabel",
     "ExumodalError",
@@ -42,8 +46,11 @@ __all__ = [
     "RerunDisabledWarning",
     "SaturationWarning",
     "Sensor",
+    "SerialExecutor",
     "SimulationError",
     "StateSpaceController",
+    "SweepFailure",
+    "SweepResult",
     "TimeHistory",
     "controllers_of",
     "from_controller",
@@ -51,9 +58,12 @@ __all__ = [
     "linearize",
     "load_model",
     "log_modes",
+    "mac",
     "modal_analysis",
     "simulate",
     "solve_modes",
+    "sweep",
+    "track_modes",
     "verify",
     "zero_crossing_period",
 ]

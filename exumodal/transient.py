@@ -21,6 +21,7 @@ from .errors import InputTypeError, NonEquilibriumWarning, ParameterError, Simul
 from .linearize import coordinate_labels, linearize
 from .linearize.operating_point import consistent_initial_state, initial_first_order_rates
 from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_stream, rerun_enabled
+from .tracking import in_track_order
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)
 SENSORS_KEY = "exumodal.sensors"
@@ -61,7 +62,9 @@ class TimeHistory:
         tracked signals).
     modes : tuple of (float, ModalResult)
         With ``simulate(..., modal_at=times)``: the closed-loop modes
-        linearized about the recorded state at each of those times.
+        linearized about the recorded state at each of those times, tracked
+        from time to time (:func:`exumodal.track_modes`): mode k is the same
+        mode at every time where it can be followed, not the k-th by frequency.
     """
 
     time: np.ndarray
@@ -212,7 +215,7 @@ class _Recorder:
 
 
 def _modes_along(mbs, history, times):
-    """(time, ModalResult) linearized about the recorded state at each of the given times.
+    """(time, ModalResult) linearized about the recorded state at each of the given times, the modes in track order.
 
     States along a transient are rarely equilibria: one NonEquilibriumWarning names them all.
     """
@@ -239,7 +242,8 @@ def _modes_along(mbs, history, times):
             NonEquilibriumWarning,
             stacklevel=3,
         )
-    return tuple(modes)
+    # mode k is the same mode at every time, where it can be followed (exumodal.tracking)
+    return tuple(zip([time for time, _ in modes], in_track_order([result for _, result in modes])))
 
 
 def _progress_bar(owner, progress, steps, t_end):

@@ -1,0 +1,362 @@
+"""Parameter sweeps: closed-loop modes over a grid of builder parameters, tracked, with stability boundaries, in parallel.
+
+Each point builds a fresh Exudyn system from the model's builder, linearizes
+it and solves its modes, in a worker of any ``concurrent.futures.Executor``
+(by default a process pool on the machine's cores; a Dask cluster through
+``dask.distributed.Client(...).get_executor()``). An Exudyn system with
+exumodal's controllers cannot be pickled (their items carry Python user
+functions), so what travels to the workers is the builder and the point's
+parameters, never a system:
+
+- a model script (a path): loaded by every worker, works with every start
+  method and on a cluster (where the path must be readable by the workers);
+- an importable module with ``build`` (``exumodal.models.flexible_arm``) or an
+  importable function: sent by name, works with every start method;
+- a function defined in the ``__main__`` script: fine where the workers import
+  that script again (the default ``forkserver`` pool and ``spawn`` do, under
+  ``if __name__ == "__main__":``), or with a ``fork`` pool; a function typed
+  into an interactive session, a lambda or a closure only with ``fork``, Dask
+  (cloudpickle) or :class:`SerialExecutor`.
+
+The modes of neighbouring points are tracked (:mod:`exumodal.tracking`):
+along a grid's last axis from point to point, and from the first point of a
+row to the first point of the row before. Where the points run:
+:mod:`exumodal.executors`; the stability boundaries: :mod:`exumodal.boundaries`.
+"""
+
+import concurrent.futures
+import itertools
+import os
+import sys
+import types
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from .boundaries import BOUNDARY_TOLERANCE, brackets_of, boundary_of, refine
+from .checks import positive_number
+from .errors import InputTypeError, ParameterError
+from .executors import Builder, Runner, SerialExecutor, SweepFailure, check_picklable, default_executor, describe
+from .results import Frequencies
+from .scripts import builder_parameters, load_model
+from .tracking import follow
+
+__all__ = ["SerialExecutor", "SweepFailure", "SweepResult", "default_executor", "sweep"]
+
+@dataclass(frozen=True)
+class SweepResult(Frequencies):
+    """The modes of every point of a sweep, tracked from point to point.
+
+    Attributes
+    ----------
+    points : tuple of dict
+        The builder's parameters at each point, in order (a grid's last axis
+        fastest).
+    axes : dict
+        A grid's axes: parameter name -> its values, in order; empty for a
+        list of points.
+    shape : tuple of int
+        The grid's shape (one entry per axis), ``(len(points),)`` for a list.
+    results : tuple of ModalResult or None
+        Each point's modes as :func:`exumodal.solve_modes` returns them
+        (sorted by natural frequency); None where the point failed.
+    order : numpy.ndarray of int
+        (points x tracked modes): the index of tracked mode j in
+        ``results[i]``, -1 where it has none there.
+    eigenvalues : numpy.ndarray of complex
+        (points x tracked modes): lambda [1/s] of tracked mode j at point i,
+        NaN where it has none (a failed point, an oscillatory mode that split
+        into two overdamped ones, a mode outside ``n_modes``).
+    is_stable : tuple of bool or None
+        Per point; None where it failed.
+    boundaries : tuple of Boundary
+        Per axis and grid line (or along a list's path), the first change of
+        stability, refined by bisection.
+    failures : tuple of SweepFailure
+        The points whose analysis failed, with their parameters and errors.
+    boundary_tolerance : float or None
+        The relative tolerance of the boundaries' bisection.
+    """
+
+    points: tuple
+    axes: dict
+    shape: tuple
+    results: tuple
+    order: np.ndarray
+    eigenvalues: np.ndarray
+    is_stable: tuple
+    boundaries: tuple
+    failures: tuple
+    boundary_tolerance: float | None
+
+    @property
+    def damping_ratios(self):
+        """-Re lambda / |lambda| per point and tracked mode; 0 for rigid modes, NaN where missing."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.eigenvalues == 0, 0.0, -self.eigenvalues.real / np.abs(self.eigenvalues))
+
+    @property
+    def kinds(self):
+        """(points x tracked modes) of each mode's kind (``'oscillatory'``, ...), None where missing."""
+        kinds = np.full(self.order.shape, None, dtype=object)
+        for i, (result, row) in enumerate(zip(self.results, self.order)):
+            if result is not None:
+                kinds[i, row >= 0] = [result.kinds[k] for k in row[row >= 0]]
+        return kinds
+
+    @property
+    def max_real_parts(self):
+        """Per point, the largest Re lambda of its modes [1/s] (> 0: a mode grows); NaN where the point failed."""
+        return np.array([np.nan if r is None else float(np.max(r.eigenvalues.real, initial=-np.inf)) for r in self.results])
+
+    @property
+    def varying(self):
+        """The names of the parameters that vary: a grid's axes, or those that differ between a list's points."""
+        return _varying(self.points, self.axes)
+
+    def __len__(self):
+        return len(self.points)
+
+
+def _varying(points, axes):
+    return list(axes) or [name for name in points[0] if any(point.get(name) != points[0][name] for point in points)]
+
+
+def _resolve_model(owner, model):
+    """(the Builder, its parameter names, whether it takes any name) of a script path, a module or a function."""
+    if isinstance(model, (str, os.PathLike)):
+        module = load_model(model)
+        builder = Builder(script=os.path.abspath(model))
+    elif isinstance(model, types.ModuleType):
+        module = model
+        if not callable(getattr(model, "build", None)):
+            raise InputTypeError(f"{owner}: model {model.__name__} has no builder build(mbs, **parameters)")
+        importable = sys.modules.get(model.__name__) is model
+        if not importable and getattr(model, "__file__", None) is None:
+            raise InputTypeError(f"{owner}: model {model.__name__} is neither importable nor a file: pass its builder function")
+        builder = Builder(module=model.__name__) if importable else Builder(script=model.__file__)
+    elif callable(model):
+        module = types.SimpleNamespace(build=model)
+        builder = Builder(function=model)
+    else:
+        raise InputTypeError(
+            f"{owner}: model must be a model script (a path), a module with build(mbs, **parameters) or a builder function, "
+            f"got {model!r} ({type(model).__name__})"
+        )
+    known, any_name = builder_parameters(module)
+    return builder, known, any_name
+
+
+def _plain(value):
+    """numpy scalars as Python numbers (what a builder and JSON expect)."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _is_axis(value):
+    return isinstance(value, (list, tuple, range, np.ndarray))
+
+
+def _points(owner, parameters, known, any_name):
+    """(points, axes, shape) of a dict of name -> values (a grid; single values are fixed) or a list of dicts."""
+    if isinstance(parameters, dict):
+        names = list(parameters)
+        axes = {
+            name: tuple(_plain(v) for v in (np.asarray(values).ravel() if isinstance(values, np.ndarray) else values))
+            for name, values in parameters.items()
+            if _is_axis(values)
+        }
+        for name, values in axes.items():
+            if not values:
+                raise ParameterError(f"{owner}: parameters[{name!r}] has no values")
+        fixed = {name: _plain(value) for name, value in parameters.items() if name not in axes}
+        points = tuple({**fixed, **dict(zip(axes, values))} for values in itertools.product(*axes.values()))
+        shape = tuple(len(values) for values in axes.values())
+        points = tuple({name: point[name] for name in names} for point in points)  # the caller's order of names
+    elif isinstance(parameters, (list, tuple)):
+        if not parameters:
+            raise ParameterError(f"{owner}: parameters is an empty list of points")
+        for i, point in enumerate(parameters):
+            if not isinstance(point, dict):
+                raise InputTypeError(f"{owner}: parameters[{i}] must be a dict of builder parameters, got {point!r} ({type(point).__name__})")
+        points, axes, shape = tuple({name: _plain(v) for name, v in point.items()} for point in parameters), {}, (len(parameters),)
+    else:
+        raise InputTypeError(
+            f"{owner}: parameters must be a dict of name -> values (a grid) or a list of dicts (points), got {type(parameters).__name__}"
+        )
+    for point in points:
+        for name in point:
+            if not isinstance(name, str) or (name not in known and not any_name):
+                raise ParameterError(f"{owner}: the builder has no parameter {name!r}; it takes {', '.join(known) or 'none'}")
+    return points, axes, shape
+
+
+def _parents(shape, is_grid):
+    """Per point, the point its modes are tracked from: the one before along the grid's last axis that moves, or the previous one."""
+    count = int(np.prod(shape))
+    if not is_grid:
+        return [None] + list(range(count - 1))
+    parents = []
+    for index in itertools.product(*(range(n) for n in shape)):
+        moving = [axis for axis, i in enumerate(index) if i > 0]
+        if not moving:
+            parents.append(None)
+            continue
+        previous = list(index)
+        previous[moving[-1]] -= 1
+        parents.append(int(np.ravel_multi_index(previous, shape)))
+    return parents
+
+
+def _warn_once_per_kind(owner, said, count, varying):
+    """One warning per kind of warning the points raised, naming how many points and the first few (by the parameters that vary)."""
+    by_kind = {}
+    for category, message, point in said:
+        by_kind.setdefault(category, []).append((message, point))
+    for category, items in by_kind.items():
+        points = list({describe({name: point[name] for name in varying if name in point}): None for _, point in items})
+        shown = "; ".join(points[:3]) + (f"; and {len(points) - 3} more" if len(points) > 3 else "")
+        warnings.warn(f"{owner}: at {len(points)} of {count} points ({shown}): {items[0][0]}", category, stacklevel=3)
+
+
+def _progress(progress, total):
+    if progress is not None and not isinstance(progress, bool):
+        raise InputTypeError(f"sweep: progress must be True, False or None (on a terminal, for sweeps of more than 2 s), got {progress!r}")
+    if progress is False:
+        return None
+    automatic = progress is None
+    return tqdm(total=total, desc="sweep", unit="point", file=sys.stderr, disable=None if automatic else False, delay=2.0 if automatic else 0.0, dynamic_ncols=True)
+
+
+def sweep(
+    model,
+    parameters,
+    *,
+    n_modes=None,
+    at="initial",
+    include_controllers=True,
+    executor=None,
+    boundary_tolerance=BOUNDARY_TOLERANCE,
+    progress=None,
+):
+    """Solve the closed-loop modes of a model over a grid of builder parameters, track them and find the stability boundaries.
+
+    Parameters
+    ----------
+    model : str, os.PathLike, module or callable
+        The model: a model script's path, a module with ``build(mbs,
+        **parameters)`` or the builder function itself (see the module's notes
+        on what the workers can load).
+    parameters : dict or list of dict
+        A dict of name -> values: the grid of every combination (the last
+        name's values fastest); a single value (a number, a string, None)
+        is the same at every point, a list, tuple, range or array is an
+        axis (wrap a list-valued parameter in a list of one). Or a list of
+        dicts: the points in order (a path, e.g. the pointings of a pass).
+    n_modes : int, optional
+        Per point only the ``n_modes`` modes of lowest natural frequency
+        (see :func:`exumodal.solve_modes`); default all.
+    at : str or tuple, optional
+        The operating point of each linearization (see :func:`exumodal.linearize`).
+    include_controllers : bool, optional
+        False: the classical mechanics-only analysis.
+    executor : concurrent.futures.Executor, optional
+        Where the points run: default a ``ProcessPoolExecutor`` of one worker
+        per core (:func:`default_executor`: forkserver, exumodal preloaded,
+        one BLAS thread per worker; a :class:`SerialExecutor` for one point
+        or core), shut down afterwards; a given executor is
+        left running, e.g. ``dask.distributed.Client(...).get_executor()``.
+        The results do not depend on it.
+    boundary_tolerance : float or None, optional
+        Bisect each change of stability until its ends differ by at most this
+        much (relative, in each varying parameter; integers: until adjacent);
+        default 1e-6. None: the grid's brackets, no bisection.
+    progress : bool or None, optional
+        A progress bar on stderr: None (default) on a terminal for sweeps of
+        more than 2 s, True always, False never.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    InputTypeError, ParameterError
+        For a model or parameters that cannot be swept (the builder has no
+        parameter of that name, an empty axis), before any point is analysed.
+    ModelError
+        If the model script cannot be loaded.
+
+    Warns
+    -----
+    Each kind of warning the points raised (``NonEquilibriumWarning``,
+    ``AccuracyWarning``, ...) once, with the number of points and the first
+    few of them.
+
+    Notes
+    -----
+    A point whose analysis fails (the builder raises, Exudyn cannot solve it)
+    is reported in ``SweepResult.failures`` with its parameters and error,
+    and the others are kept.
+    """
+    owner = "sweep"
+    builder, known, any_name = _resolve_model(owner, model)
+    points, axes, shape = _points(owner, parameters, known, any_name)
+    if boundary_tolerance is not None:
+        boundary_tolerance = positive_number(owner, "boundary_tolerance", boundary_tolerance)
+    if executor is not None and not isinstance(executor, concurrent.futures.Executor):
+        raise InputTypeError(f"{owner}: executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+    options = dict(n_modes=n_modes, at=at, include_controllers=include_controllers)
+    own = executor is None
+    executor = default_executor(len(points)) if own else executor
+    check_picklable(owner, builder, executor)
+    bar = _progress(progress, len(points))
+    try:
+        runner = Runner(executor, builder, options, bar)
+        outcomes = runner.run(points)
+        failures = [SweepFailure(index=i, point=point, error=o.error) for i, (point, o) in enumerate(zip(points, outcomes)) if o.result is None]
+        results = tuple(outcome.result for outcome in outcomes)
+        stable = tuple(None if result is None else result.is_stable for result in results)
+        tracks, count = _tracks(results, _parents(shape, bool(axes)))
+        brackets = brackets_of(points, axes, shape, outcomes, stable)
+        if boundary_tolerance is not None:
+            refine(brackets, runner, boundary_tolerance, failures)
+        boundaries = tuple(boundary_of(bracket, tracks, count) for bracket in brackets)
+    finally:
+        if bar is not None:
+            bar.close()
+        if own:
+            executor.shutdown(cancel_futures=True)
+    _warn_once_per_kind(owner, runner.warnings, len(points), _varying(points, axes))
+    order = np.full((len(points), count), -1)
+    eigenvalues = np.full((len(points), count), np.nan, dtype=complex)
+    for i, (result, point_tracks) in enumerate(zip(results, tracks)):
+        if result is not None:
+            order[i, point_tracks.columns] = np.arange(len(result))
+            eigenvalues[i, point_tracks.columns] = result.eigenvalues
+    return SweepResult(
+        points=points,
+        axes=axes,
+        shape=shape,
+        results=results,
+        order=order,
+        eigenvalues=eigenvalues,
+        is_stable=stable,
+        boundaries=boundaries,
+        failures=tuple(failures),
+        boundary_tolerance=boundary_tolerance,
+    )
+
+
+def _tracks(results, parents):
+    """The tracks of each point's modes, each followed from its parent (or the nearest analysed ancestor)."""
+    tracks, count = [None] * len(results), 0
+    for i, result in enumerate(results):
+        if result is None:
+            continue
+        parent = parents[i]
+        while parent is not None and tracks[parent] is None:
+            parent = parents[parent]
+        tracks[i], count = follow(None if parent is None else tracks[parent], result, count)
+    return tracks, count
