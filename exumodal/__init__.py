@@ -1,6 +1,7 @@
 """exumodal: closed-loop modal analysis of Exudyn multibody systems with feedback controllers."""
 
-from .controllers import PDController, controllers_of
+from .controllers import Actuator, PDController, PIDController, Sensor, StateSpaceController, controllers_of
+from .control import from_controller
 from .eigen import modal_analysis, solve_modes
 from .errors import (
     AccuracyWarning,
@@ -12,6 +13,7 @@ from .errors import (
     OutputPathError,
     ParameterError,
     RerunDisabledWarning,
+    SaturationWarning,
     SimulationError,
 )
 from .identify import identify_modes, zero_crossing_period
@@ -19,11 +21,16 @@ from .linearize import CoordinateLabel, LinearizedSystem, linearize
 from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
+from .boundaries import Boundary
+from .sweep import SerialExecutor, SweepFailure, SweepResult, sweep
+from .tracking import mac, track_modes
 from .transient import TimeHistory, simulate
 from .verify import verify
 
 __all__ = [
     "AccuracyWarning",
+    "Actuator",
+    "Boundary",
     "ClosedLoopWarning",
     "CoordinateLabel",
     "ExumodalError",
@@ -34,18 +41,29 @@ __all__ = [
     "NonEquilibriumWarning",
     "OutputPathError",
     "PDController",
+    "PIDController",
     "ParameterError",
     "RerunDisabledWarning",
+    "SaturationWarning",
+    "Sensor",
+    "SerialExecutor",
     "SimulationError",
+    "StateSpaceController",
+    "SweepFailure",
+    "SweepResult",
     "TimeHistory",
     "controllers_of",
+    "from_controller",
     "identify_modes",
     "linearize",
     "load_model",
     "log_modes",
+    "mac",
     "modal_analysis",
     "simulate",
     "solve_modes",
+    "sweep",
+    "track_modes",
     "verify",
     "zero_crossing_period",
 ]

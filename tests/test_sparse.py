@@ -219,7 +219,7 @@ def test_sparse_solver_refuses_rigid_modes(mbs):
 def test_sparse_linearization_refuses_what_needs_independent_coordinates(mbs):
     test_constraints.add_pendulum(mbs, 2.0, 3.0, velocity=(4.0, 0.0), gravity=0.0)
     mbs.Assemble()
-    with pytest.raises(exumodal.ParameterError, match="off an equilibrium a constrained model is linearized in independent coordinates"):
+    with pytest.raises(exumodal.ParameterError, match="off an equilibrium a model with nonlinear constraints is linearized in independent coordinates"):
         exumodal.linearize(mbs, sparse=True)
     with pytest.raises(exumodal.ParameterError, match="sparse=True linearizes in the model's coordinates, but independent= was given"):
         exumodal.linearize(mbs, sparse=True, independent=["node0/q0"])

@@ -18,6 +18,7 @@ import scipy.sparse
 from ..checks import positive_integer, real_number
 from ..errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
 from ..linearize import LinearizedSystem, linearize
+from ..participation import controller_participation
 from ..results import ModalResult
 from .dense import constraint_basis, dense_eigenpairs
 from .pencil import classified, normalized, orthogonalize_repeated
@@ -155,7 +156,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
         from .slepc import slepc_eigenpairs
 
         pencil, to_coordinates, eigenvalues, right, left, far, band, residuals = slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
-    eigenvalues, shapes, kinds, bounds, conditions, far = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
+    eigenvalues, shapes, left, kinds, bounds, conditions, far = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
     if band is not None and "rigid" in kinds:
         raise ModelError(f"solve_modes: an eigenvalue found is zero within its error bound; {RIGID_ADVICE}")
     key = _distance(eigenvalues, sigma, which)
@@ -174,10 +175,12 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
                 )
     # sorted by natural frequency, whichever were chosen
     order = order[np.lexsort((eigenvalues[order].real, np.abs(eigenvalues[order])))]
-    eigenvalues, shapes, kinds, bounds, conditions = eigenvalues[order], shapes[:, order], tuple(str(kind) for kind in kinds[order]), bounds[order], conditions[order]
+    eigenvalues, shapes, left, kinds = eigenvalues[order], shapes[:, order], left[:, order], tuple(str(kind) for kind in kinds[order])
+    bounds, conditions = bounds[order], conditions[order]
     shapes = orthogonalize_repeated(eigenvalues, kinds, shapes, pencil)
     errors = pencil.backward_errors(eigenvalues, shapes)
-    shapes = normalized(lin.to_model @ (to_coordinates @ shapes))
+    right, left = to_coordinates @ shapes, to_coordinates @ left  # in the linearization's coordinates
+    shapes = normalized(lin.to_model @ right)
     _warn_unreliable(errors, None if residuals is None else residuals[order])
     with np.errstate(divide="ignore", invalid="ignore"):
         relative_conditions = np.where(eigenvalues != 0, conditions / np.abs(eigenvalues), np.inf)
@@ -191,6 +194,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
         error_bounds=bounds,
         is_equilibrium=lin.is_equilibrium,
         band=band,
+        controller_participation=controller_participation(lin, eigenvalues, right, left),
     )
 
 
@@ -221,13 +225,14 @@ def modal_analysis(mbs, n_modes=None, **linearize_kwargs):
     mbs : exudyn.MainSystem
         The system.
     n_modes : int, optional
-        Number of modes of lowest natural frequency to return; default all
-        (a model large enough to be linearized sparse needs it).
+        Number of modes of lowest natural frequency to return; default all,
+        a dense problem (the linearization then defaults to ``sparse=False``).
     **linearize_kwargs
-        Passed to :func:`exumodal.linearize` (e.g. ``include_controllers``).
+        Passed to :func:`exumodal.linearize` (e.g. ``include_controllers``, ``sparse``).
 
     Returns
     -------
     ModalResult
     """
+    linearize_kwargs.setdefault("sparse", None if n_modes else False)
     return solve_modes(linearize(mbs, **linearize_kwargs), n_modes=n_modes)

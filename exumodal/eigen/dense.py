@@ -51,17 +51,6 @@ def _check_pencil(pencil, labels):
         raise ModelError(f"solve_modes: coordinate(s) {names} have no mass, damping or stiffness: the problem is singular")
 
 
-def _check_pencil(pencil, labels):
-    """Reject a coordinate that appears in no equation (a singular, ill-posed problem).
-
-    ``labels`` name the coordinates; None for the null-space coordinates of a constrained system.
-    """
-    empty = np.flatnonzero(np.all((pencil.M == 0) & (pencil.D == 0) & (pencil.K == 0), axis=0))
-    if empty.size:
-        names = ", ".join(str(labels[i]) for i in empty) if labels else f"{empty.tolist()} of the constrained system"
-        raise ModelError(f"solve_modes: coordinate(s) {names} have no mass, damping or stiffness: the problem is singular")
-
-
 def quadratic_eigenpairs(pencil):
     """All finite eigenvalues of the quadratic eigenproblem with their right and left eigenvectors."""
     M, D, K = pencil.M, pencil.D, pencil.K

@@ -14,15 +14,16 @@ plumbing), :mod:`.sparse` (sparse assembly from per-item quantities),
 :mod:`.rotations` and :mod:`.charts` (independent coordinates: a dense route).
 """
 
+import dataclasses
 import warnings
 
 import numpy as np
 
-from ..errors import NonEquilibriumWarning
-from .assembly import ExudynModel, assemble, coordinate_labels, global_index
+from ..controllers import saturated_controllers
+from ..errors import ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
+from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order
 from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
-from ..errors import ParameterError
-from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state
+from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state, with_first_order
 from .system import CoordinateLabel, LinearizedSystem
 
 #: ``linearize(sparse=None)`` assembles sparse matrices above this many coordinates (where the model's
@@ -44,16 +45,28 @@ STATIC_ADVICE = "at='static' linearizes about the static equilibrium under the l
 __all__ = ["SPARSE_ABOVE", "CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
 
 
+def _first_order_objects(mbs):
+    """'number (name)' of every object with first-order (ODE1) coordinates."""
+    data = mbs.systemData
+    return [f"{i} ({mbs.GetObject(i)['name']})" for i in range(data.NumberOfObjects()) if len(data.GetObjectLTGODE1(i))]
+
+
 def _sparse_route(mbs, sparse, independent):
     """Whether to assemble sparse: ``sparse`` as asked (refused where the linearization needs independent
-    coordinates, a dense route), or by size for ``None``."""
+    coordinates or has first-order items, dense routes), or by size for ``None``."""
     rotations = has_rotation_nodes(mbs)
+    first_order = bool(mbs.systemData.ODE1Size())
     if sparse is None:
-        return mbs.systemData.ODE2Size() > SPARSE_ABOVE and independent is None and not rotations
+        return mbs.systemData.ODE2Size() > SPARSE_ABOVE and independent is None and not rotations and not first_order
     if sparse and (independent is not None or rotations):
         why = "independent= was given" if independent is not None else "the model has 3-D rigid-body rotation nodes, which are linearized as body-frame increments"
         raise ParameterError(
             f"linearize: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)"
+        )
+    if sparse and first_order:
+        raise ModelError(
+            f"linearize: sparse=True does not linearize first-order (ODE1) items (object {', '.join(_first_order_objects(mbs))}): "
+            "linearize with sparse=False"
         )
     return bool(sparse)
 
@@ -72,7 +85,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         with ``mbs.systemData.AddODE2LoadDependencies``). False: the classical
         mechanics-only analysis: exumodal's controllers and the state
         dependence of load user functions are left out, while passive loads
-        (gravity, follower forces) keep their stiffness.
+        (gravity, follower forces) keep their stiffness; the controllers'
+        states are removed (their rows and columns).
     at : str or tuple, optional
         The operating point: ``"initial"`` (default) the system's initial
         state; ``"static"`` the static equilibrium under the model's loads
@@ -82,8 +96,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     independent : sequence, optional
         Write the equations in these independent coordinates (coordinate
         partitioning): global ODE2 indices, :class:`CoordinateLabel` or their
-        strings such as ``"node1/q2"``; a 3-D rotation is named by its
-        body-frame increments ``"node3/rx"``, ``"ry"``, ``"rz"``. Default:
+        strings such as ``"node1/q2"``; a 3-D rigid body's coordinates are
+        its body-frame increments ``"node3/tx"`` ... ``"node3/tz"`` (translation)
+        and ``"node3/rx"`` ... ``"node3/rz"`` (rotation). Default:
         chosen by a pivoted factorization of the constraint Jacobian where the
         choice matters (see Notes).
     static_settings : exudyn.SimulationSettings, optional
@@ -99,7 +114,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         Exudyn's dense system matrices. Default None: sparse above
         :data:`SPARSE_ABOVE` (500) coordinates where the linearization is in
         the model's coordinates (no 3-D rotation nodes, ``independent`` not
-        given, and with constraints at an equilibrium), dense otherwise.
+        given, nonlinear constraints only at an equilibrium) and the model
+        has no first-order (ODE1) items, dense otherwise.
 
     Returns
     -------
@@ -115,8 +131,10 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     Raises
     ------
     ModelError
-        If the system cannot be assembled, has first-order (ODE1)
-        coordinates, or has no static equilibrium for ``at="static"``.
+        If the system cannot be assembled, or has no static equilibrium for
+        ``at="static"``; with first-order (ODE1) coordinates, for
+        ``at="static"``, where independent coordinates are needed and for
+        ``sparse=True``.
     ParameterError
         If ``independent`` names coordinates that do not exist or do not
         determine the others; if ``sparse=True`` where the linearization
@@ -130,15 +148,30 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     ClosedLoopWarning
         If a load user function's forces depend on the state in a way
         Exudyn's Jacobian does not see (undeclared dependencies).
+    SaturationWarning
+        If a controller saturates at the operating point: the linearization
+        takes every controller's unsaturated slope (saturation is for
+        transients only).
 
     Notes
     -----
+    First-order (ODE1) coordinates x of the model's own items (an
+    ``ObjectGenericODE1``, e.g. a hydraulic actuator coupled through user
+    functions), x' = f1(q, q', x, t), follow the ODE2 coordinates as massless
+    rows of the same problem: M = 0, D = I and -df1/dq', K = -df1/dx and
+    -df1/dq, and -df2/dx in the ODE2 rows, all by central differences of
+    Exudyn's residuals; their ``velocities`` are the rates f1 (0 at an
+    equilibrium) and ``accelerations`` 0. ``at`` then takes the ODE1
+    coordinates after the ODE2 ones (else the initial ones).
+
     At an equilibrium the modes do not depend on the coordinates: the
     equations are written in the model's coordinates, with the constraints
     in ``constraint_jacobian``. Away from it the frozen modes do, and
-    exumodal uses standard ones: the model's coordinates for an unconstrained
-    model without 3-D rotations; otherwise independent coordinates with
-    every 3-D rotation as a body-frame increment (also at an equilibrium:
+    exumodal uses standard ones: the model's coordinates for a model without
+    3-D rigid bodies whose constraints, if any, are linear (their null space
+    is then exact); otherwise independent coordinates with
+    every 3-D rigid body in increments of its body frame moving with the
+    operating point (also at an equilibrium, where this gives the same modes:
     Exudyn's Lie-group rotation-vector node needs it). The system's state is
     restored afterwards.
 
@@ -151,18 +184,19 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     """
     assemble(mbs)
     use_sparse = _sparse_route(mbs, sparse, independent)
-    coordinates, velocities, time = requested_state(mbs, at, static_settings, use_sparse)
-    state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse)
+    coordinates, velocities, time, first_order = requested_state(mbs, at, static_settings, use_sparse)
+    with initial_first_order(mbs, first_order):
+        state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse)
     labels = coordinate_labels(mbs)
     charts = NodeCharts(mbs, coordinates, velocities)
     residuals = equilibrium_residuals(state, charts.length)
     equilibrium = is_equilibrium(residuals)
-    if use_sparse and state.G.shape[0] and not equilibrium:
+    if use_sparse and state.curved_constraints and not equilibrium:
         if sparse:
             raise ParameterError(
-                "linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a constrained "
-                "model is linearized in independent coordinates, a dense route: linearize at an equilibrium (at='static') "
-                "or with sparse=False"
+                "linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a model with "
+                "nonlinear constraints is linearized in independent coordinates, a dense route: linearize at an "
+                "equilibrium (at='static') or with sparse=False"
             )
         state = evaluate(mbs, coordinates, velocities, time, include_controllers)
     common = dict(
@@ -174,7 +208,24 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         is_equilibrium=equilibrium,
     )
 
-    if independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.G.shape[0]):
+    # with linear constraints (a constant Jacobian) the null space is exact away from equilibria too
+    model_coordinates = independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.curved_constraints)
+    if state.first_order is not None:
+        if not model_coordinates:
+            raise ModelError(
+                "linearize: first-order (ODE1) coordinates are linearized in the model's coordinates only: not with "
+                "independent=, 3-D rigid bodies, or constraints away from an equilibrium"
+            )
+        M, D, K, G = with_first_order(state.M, state.D, state.K + state.K_constraints, state.G, state.first_order)
+        labels = labels + first_order_labels(mbs)
+        common.update(
+            coordinates=np.concatenate([coordinates, state.first_order.coordinates]),
+            velocities=np.concatenate([velocities, state.first_order.rates]),
+            accelerations=np.concatenate([state.accelerations, np.zeros(len(first_order))]),
+        )
+        lin = LinearizedSystem(M=M, D=D, K=K, labels=labels, constraint_jacobian=G, uncertainty=relative_uncertainty(M, D, K, state.errors), **common)
+        written_in = "the model's coordinates"
+    elif model_coordinates:
         lin = LinearizedSystem(
             M=state.M,
             D=state.D,
@@ -203,6 +254,17 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             **common,
         )
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
+    for controller in saturated_controllers(mbs, coordinates, velocities, time):
+        warnings.warn(
+            f"linearize: controller {controller.name!r} saturates at the operating point: the linearization takes its "
+            "unsaturated slope, which the saturated system does not have there",
+            SaturationWarning,
+            stacklevel=2,
+        )
+    states = controller_state_mask(mbs, labels)
+    lin = dataclasses.replace(lin, controller_states=states)
+    if not include_controllers and states.any():
+        lin = lin.without_coordinates(states)  # with the controllers' matrices taken out, nothing else touches them
     if not equilibrium:
         at_rest = residuals[1] <= EQUILIBRIUM_TOLERANCE
         warnings.warn(

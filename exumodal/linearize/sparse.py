@@ -35,6 +35,7 @@ from typing import NamedTuple
 import exudyn as exu
 import numpy as np
 import scipy.sparse
+import scipy.sparse.linalg
 
 from ..controllers import controllers_of
 from ..errors import ModelError
@@ -242,6 +243,25 @@ class _Load(NamedTuple):
     user_function: bool
 
 
+class Jacobians(NamedTuple):
+    """K = -df/dq and D = -df/dq' of the closed loop, with the parts the classical analysis leaves out.
+
+    ``K_open``, ``D_open``: what exumodal's controllers and the state dependence
+    of load user functions add (``K - K_open`` is the mechanics only);
+    ``K_user``, ``D_user``: the load user functions' part of that alone, for
+    the check that it is all there; ``errors``: estimates (2-norm bounds) of
+    the errors the differences leave in K and D.
+    """
+
+    K: object
+    D: object
+    K_open: object
+    D_open: object
+    K_user: object
+    D_user: object
+    errors: tuple
+
+
 class SparseAssembly:
     """M, D, K, G and their stiffness terms of an Exudyn system as sparse matrices, at the model's current state.
 
@@ -249,14 +269,10 @@ class SparseAssembly:
     ----------
     model : ExudynModel
         The system, entered and set to the operating point (sparse settings).
-    include_controllers : bool
-        False: exumodal's controllers and the state dependence of load user
-        functions are left out (see :func:`exumodal.linearize`).
     """
 
-    def __init__(self, model, include_controllers=True):
+    def __init__(self, model):
         self.model, self.mbs = model, model.mbs
-        self.include_controllers = include_controllers
         self.table = ObjectTable(self.mbs)
         self.n = self.table.n
         self.controllers = frozenset(int(controller.feedback) for controller in controllers_of(self.mbs))
@@ -281,36 +297,26 @@ class SparseAssembly:
         return _sparse(rows, columns, values, (m, self.n))
 
     def stiffness_and_damping(self):
-        """K = -df/dq, D = -df/dq' (objects, controllers, loads) and, for load user functions, their own part.
-
-        Returns
-        -------
-        K, D : csr_array
-        K_user, D_user : csr_array
-            What the state dependence of load user functions adds (zero without them, or
-            with ``include_controllers=False``), for the check that it is all there.
-        errors : tuple
-            Estimates (2-norm bounds) of the errors the differences leave in K and D.
-        """
+        """K = -df/dq, D = -df/dq' (objects, controllers, loads) of the closed loop and its open-loop parts (:class:`Jacobians`)."""
         shape = (self.n, self.n)
-        skip = frozenset() if self.include_controllers else self.controllers
-        K = self.table.matrices(_ITEM.JacobianODE2, skip)
-        D = self.table.matrices(_ITEM.JacobianODE2_t, skip)
+        K = self.table.matrices(_ITEM.JacobianODE2)
+        D = self.table.matrices(_ITEM.JacobianODE2_t)
+        only_controllers = frozenset(int(index) for index, _, _ in self.table.objects) - self.controllers
+        K_controllers = self.table.matrices(_ITEM.JacobianODE2, only_controllers)
+        D_controllers = self.table.matrices(_ITEM.JacobianODE2_t, only_controllers)
         # objects without analytic Jacobians: their LHS differentiated here (Exudyn's own system Jacobian does that)
         K_lhs, D_lhs = (
-            item_derivatives(self.model, _changing(self.model, self.table.lhs_items(without=jacobian, skip=skip), by), by, shape)
+            item_derivatives(self.model, _changing(self.model, self.table.lhs_items(without=jacobian), by), by, shape)
             for jacobian, by in ((_ITEM.JacobianODE2, "coordinates"), (_ITEM.JacobianODE2_t, "velocities"))
         )
         user = [load for load in self._loads if load.user_function]
         with without_load_user_functions(self.mbs, [load.number for load in user]):
             K_passive, D_passive = self._load_jacobians(self._loads, dependencies=False)
-        if self.include_controllers and user:
-            K_loads, D_loads = self._load_jacobians(self._loads, dependencies=True)
-        else:
-            K_loads, D_loads = K_passive, D_passive
+        K_loads, D_loads = self._load_jacobians(self._loads, dependencies=True) if user else (K_passive, D_passive)
         numerical_parts = (K_lhs + K_loads, D_lhs + D_loads)
         errors = tuple(DIFFERENCE_ACCURACY * scipy.sparse.linalg.norm(A) for A in numerical_parts)
-        return K + numerical_parts[0], D + numerical_parts[1], K_loads - K_passive, D_loads - D_passive, errors
+        K_user, D_user = K_loads - K_passive, D_loads - D_passive
+        return Jacobians(K + numerical_parts[0], D + numerical_parts[1], K_controllers + K_user, D_controllers + D_user, K_user, D_user, errors)
 
     def constraint_stiffness(self, multipliers):
         """d(C_q^T lambda)/dq with lambda fixed: the stiffness of preloaded constraints (Exudyn's Jacobians leave it out)."""
