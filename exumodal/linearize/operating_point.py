@@ -360,7 +360,9 @@ def _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, ch
     """
     with ExudynModel(mbs, sparse=True) as model:
         model.set_state(coordinates, velocities, time)
-        massless = massless_coordinates(ObjectTable(mbs).matrices(exu.ComputeItemType.MassMatrix)).any()
+        table = ObjectTable(mbs)
+        M = table.mass_matrix()  # M(q): the same in the evaluations below
+    massless = massless_coordinates(M).any()
     if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
         with initial_state(mbs, coordinates, velocities):
             accelerations, multipliers = _exudyn_accelerations(mbs, time, sparse=True)
@@ -369,11 +371,11 @@ def _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, ch
     with ExudynModel(mbs, sparse=True) as model:
         model.set_state(coordinates, velocities, time)
         with without_load_user_functions(mbs, saturation):
-            assembly = SparseAssembly(model)
+            assembly = SparseAssembly(model, table)
             jacobians = assembly.stiffness_and_damping()
         K, D = (jacobians.K, jacobians.D) if include_controllers else (jacobians.K - jacobians.K_open, jacobians.D - jacobians.D_open)
         error_K, error_D = jacobians.errors
-        M, G, forces = assembly.mass_matrix(), assembly.constraint_jacobian(), model.forces()
+        G, forces = assembly.constraint_jacobian(), model.forces()
         if massless:
             gamma = curvature(model, charts, coordinates, velocities, assembly.constraint_jacobian) if G.shape[0] else np.zeros(0)
             force_rate = _force_rate(model, coordinates, velocities, time)

@@ -168,6 +168,10 @@ class ObjectTable:
             self.objects.append((index, np.array(data.GetObjectLTGODE2(number), dtype=int), frozenset(mbs.ComputeItem(index))))
         self.constraints = constraint_objects(mbs, [offers for _, _, offers in self.objects])
 
+    def mass_matrix(self):
+        """M(q), n x n, at the current state."""
+        return self.matrices(_ITEM.MassMatrix)
+
     def matrices(self, what, skip=frozenset()):
         """The sum of every object's ``what`` matrix (n x n) where it offers one; objects in ``skip`` left out."""
         rows, columns, values = [], [], []
@@ -269,18 +273,16 @@ class SparseAssembly:
     ----------
     model : ExudynModel
         The system, entered and set to the operating point (sparse settings).
+    table : ObjectTable
+        Its objects.
     """
 
-    def __init__(self, model):
+    def __init__(self, model, table):
         self.model, self.mbs = model, model.mbs
-        self.table = ObjectTable(self.mbs)
+        self.table = table
         self.n = self.table.n
         self.controllers = frozenset(int(controller.feedback) for controller in controllers_of(self.mbs))
         self._loads = self._differentiated_loads()
-
-    def mass_matrix(self):
-        """M(q), n x n."""
-        return self.table.matrices(_ITEM.MassMatrix)
 
     def constraint_jacobian(self):
         """C_q (m x n) of the algebraic equations."""
