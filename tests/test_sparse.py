@@ -1,12 +1,15 @@
 """Sparse linearization and the sparse (shift-invert Arnoldi) eigen-solver.
 
 Expected values: the dense path (Exudyn's dense system matrices, QZ) on the
-same models, hand-assembled chain matrices, and the closed form of a
+same models (every model of the suite that is linearized in the model's
+coordinates: the chain, arm, radar and Exudyn examples, PID and state-space
+controllers, relative sensing, saturation, the sweep tests' model), hand-assembled chain matrices, and the closed form of a
 fixed-free chain of n equal masses m and springs k (Meirovitch, "Elements of
 Vibration Analysis", Sec. 4.12; the chain is half of a fixed-fixed one of
 2n + 1 masses): omega_j = 2 sqrt(k / m) sin((2 j - 1) pi / (2 (2 n + 1))).
 """
 
+import contextlib
 import math
 import sys
 from pathlib import Path
@@ -14,16 +17,21 @@ from pathlib import Path
 import exudyn as exu
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.sparse
 from exudyn.itemInterface import LoadCoordinate
 from numpy.testing import assert_allclose
 
 import exumodal
+from exumodal.linearize import SPARSE_ABOVE
 from exumodal.models import chain, flexible_arm, one_dof, radar
 
 sys.path.insert(0, str(Path(__file__).parent))
 import exudyn_models  # noqa: E402
 import test_constraints  # noqa: E402
+import test_controllers  # noqa: E402
+import test_first_order  # noqa: E402
+from data import two_oscillators  # noqa: E402
 from helpers import add_chain, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
 # the models of the test suite whose linearization is in the model's coordinates
@@ -45,24 +53,67 @@ MODELS = {
     "constrained-mass": (lambda mbs: exudyn_models.constrained_mass_spring_damper(mbs), dict(at="static")),
     "ancf-plate": (lambda mbs: exudyn_models.ancf_thin_plate(mbs, n_elements=2), dict()),
     "pendulum": (lambda mbs: test_constraints.add_pendulum(mbs, 1.0, 2.0), dict()),
+    "pid": (lambda mbs: _pid(mbs, ki=50.0, kd=4.8), dict(at="static")),
+    "pid-filters-lag": (lambda mbs: _pid(mbs, ki=50.0, kd=4.8, derivative_filter=0.02, measurement_filter=0.01, actuator_lag=0.005), dict(at="static")),
+    "pid-saturation-unreached": (lambda mbs: _pid(mbs, ki=50.0, kd=4.8, reference=0.3, saturation=1e3), dict(at="static")),
+    "pid-chain-moving": (lambda mbs: _pid_on_chain(mbs), dict()),
+    "state-space-mimo": (lambda mbs: test_controllers.mimo(mbs, reference=[0.1, 0.0]), dict(at="static")),
+    "relative-joint-pd": (lambda mbs: test_controllers.joint_pd_arm(mbs, relative=True), dict(at="static")),
+    "radar-pid": (lambda mbs: radar.build(mbs, azimuth_ki=2e3, elevation_ki=1.5e3, derivative_filter=0.01), dict(at="static")),
+    "two-oscillators": (lambda mbs: two_oscillators.build(mbs, k1=100.0, k2=120.0, coupling=5.0, damping=0.1), dict()),
+    # at rest away from x_ref = 0.3: kp x_ref = 13.2 > 8, saturated (the linearization takes the unsaturated slope)
+    "pid-saturated": (lambda mbs: _pid(mbs, ki=50.0, kd=4.8, reference=0.3, saturation=8.0), dict(at=([0.0, 0.0], [0.0, 0.0]))),
+}
+# the warnings both paths give on these models (not at an equilibrium, a saturated controller)
+WARNINGS = {
+    "chain-moving": (exumodal.NonEquilibriumWarning,),
+    "pid-chain-moving": (exumodal.NonEquilibriumWarning,),
+    "pid-saturated": (exumodal.NonEquilibriumWarning, exumodal.SaturationWarning),
 }
 
 
+def _pid(mbs, **options):
+    """The issue's PI(D) example (m = 1, k = 100, kp = 44) with the controller ``options``."""
+    handles = one_dof.build(mbs, k=100.0, force=10.0)
+    exumodal.PIDController(mbs, sensor=handles.marker, kp=44.0, **options)
+
+
+def _pid_on_chain(mbs):
+    """A filtered PID with a lag on a moving chain, sensing mass 2 against mass 0 (relative sensing), pushing mass 3."""
+    markers = chain.build(mbs, n=4, damping=0.3, force=2.0).markers
+    exumodal.PIDController(mbs, sensor=(markers[2], markers[0]), actuator=markers[3], kp=30.0, ki=5.0, kd=1.5,
+                           derivative_filter=0.01, actuator_lag=0.002)
+
+
+def assert_same_shapes(expected, actual):
+    """The shapes of each eigenvalue span the same space (one shape up to scale; a repeated eigenvalue's its space):
+    principal angles below 1e-4 rad (a MAC of 1 - 1e-8)."""
+    values = expected.eigenvalues
+    start = 0
+    while start < len(values):
+        stop = start + 1
+        while stop < len(values) and abs(values[stop] - values[start]) <= 1e-8 * abs(values[start]):
+            stop += 1
+        angles = scipy.linalg.subspace_angles(expected.shapes[:, start:stop], actual.shapes[:, start:stop])
+        assert angles.max() <= 1e-4, f"modes {start + 1}..{stop}: principal angle {angles.max():.1e}"
+        start = stop
+
+
 def both(mbs, **kwargs):
-    """The dense and the sparse linearization of one system (any NonEquilibriumWarning expected by the caller)."""
+    """The dense and the sparse linearization of one system (any warning expected by the caller)."""
     return exumodal.linearize(mbs, sparse=False, **kwargs), exumodal.linearize(mbs, sparse=True, **kwargs)
 
 
 @pytest.mark.parametrize("name", MODELS, ids=list(MODELS))
 def test_sparse_linearization_equals_the_dense_one(mbs, name):
-    """M, D, K, G, multipliers and accelerations of the per-item assembly against Exudyn's dense export."""
+    """M, D, K, G, multipliers and accelerations of the per-item assembly against Exudyn's dense export; the
+    eigenvalues of both (dense QZ of each: the solvers are compared below) to 1e-10, shapes up to scale."""
     build, kwargs = MODELS[name]
     build(mbs)
     mbs.Assemble()
-    if name == "chain-moving":
-        with pytest.warns(exumodal.NonEquilibriumWarning):
-            dense, sparse = both(mbs, **kwargs)
-    else:
+    with contextlib.ExitStack() as expected_warnings:
+        for warning in WARNINGS.get(name, ()):
+            expected_warnings.enter_context(pytest.warns(warning))
         dense, sparse = both(mbs, **kwargs)
     assert sparse.is_sparse and not dense.is_sparse
     for field in ("M", "D", "K", "constraint_jacobian"):
@@ -73,6 +124,30 @@ def test_sparse_linearization_equals_the_dense_one(mbs, name):
     assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
     assert sparse.is_equilibrium == dense.is_equilibrium
     assert sparse.labels == dense.labels
+    assert sparse.controller_states.tolist() == dense.controller_states.tolist()
+    expected, actual = exumodal.solve_modes(dense), exumodal.solve_modes(sparse, solver="dense")
+    assert actual.kinds == expected.kinds
+    assert_allclose(actual.eigenvalues, expected.eigenvalues, rtol=1e-10, atol=0)
+    assert_same_shapes(expected, actual)
+    if expected.controller_participation is not None:
+        assert_allclose(actual.controller_participation, expected.controller_participation, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["pid-filters-lag", "state-space-mimo", "pid-chain-moving", "pid-saturated"])
+def test_sparse_classical_analysis_equals_the_dense_one(mbs, name):
+    """include_controllers=False: the controllers' matrices and states taken out of the sparse matrices as of the dense ones."""
+    build, kwargs = MODELS[name]
+    build(mbs)
+    mbs.Assemble()
+    with contextlib.ExitStack() as expected_warnings:
+        for warning in WARNINGS.get(name, ()):
+            expected_warnings.enter_context(pytest.warns(warning))
+        dense, sparse = both(mbs, include_controllers=False, **kwargs)
+    assert sparse.is_sparse and sparse.labels == dense.labels and not sparse.controller_states.any()
+    for field in ("M", "D", "K", "constraint_jacobian"):
+        expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
+        assert_allclose(actual, expected, rtol=0, atol=1e-10 * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
+    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
 
 
 # models large enough for the Arnoldi solver (solve_modes solves fewer than 40 coordinates dense)
@@ -234,3 +309,18 @@ def test_sparse_linearization_refuses_3d_rotations():
     mbs.Assemble()
     with pytest.raises(exumodal.ParameterError, match="3-D rigid-body rotation nodes"):
         exumodal.linearize(mbs, sparse=True)
+
+
+def test_first_order_items_are_linearized_dense(mbs):
+    """A user's ObjectGenericODE1 (an actuator state): sparse=True names the item and the way out in one line; the
+    automatic choice linearizes dense, also above SPARSE_ABOVE coordinates, with the ODE1 row (its K entry
+    -df1/dx = 1 / tau, the characteristic polynomial's, see test_first_order)."""
+    test_first_order.actuated_mass(mbs)
+    chain.build(mbs, n=SPARSE_ABOVE, force=0.0)
+    mbs.Assemble()
+    with pytest.raises(exumodal.ModelError, match=r"^linearize: sparse=True does not linearize first-order \(ODE1\) items \(object 2 \(object2\)\): linearize with sparse=False$"):
+        exumodal.linearize(mbs, sparse=True)
+    lin = exumodal.linearize(mbs)
+    assert not lin.is_sparse and lin.size == SPARSE_ABOVE + 2
+    first_order = [i for i, label in enumerate(lin.labels) if str(label) == "node2/q0"]
+    assert_allclose(lin.K[first_order[0], first_order[0]], 1.0 / test_first_order.TAU, rtol=1e-9)
