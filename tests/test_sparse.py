@@ -31,6 +31,7 @@ import exudyn_models  # noqa: E402
 import test_constraints  # noqa: E402
 import test_controllers  # noqa: E402
 import test_first_order  # noqa: E402
+import test_static  # noqa: E402
 from data import two_oscillators  # noqa: E402
 from helpers import add_chain, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
@@ -61,6 +62,9 @@ MODELS = {
     "relative-joint-pd": (lambda mbs: test_controllers.joint_pd_arm(mbs, relative=True), dict(at="static")),
     "radar-pid": (lambda mbs: radar.build(mbs, azimuth_ki=2e3, elevation_ki=1.5e3, derivative_filter=0.01), dict(at="static")),
     "two-oscillators": (lambda mbs: two_oscillators.build(mbs, k1=100.0, k2=120.0, coupling=5.0, damping=0.1), dict()),
+    "tensioned-string": (lambda mbs: test_static.tensioned_string(mbs, **dict(test_static.STRING, n_elements=8)), dict(at="static")),
+    # unstretched: off its equilibrium, its linear constraints keep the model's coordinates
+    "tensioned-string-unstretched": (lambda mbs: test_static.tensioned_string(mbs, **dict(test_static.STRING, n_elements=8)), dict()),
     # at rest away from x_ref = 0.3: kp x_ref = 13.2 > 8, saturated (the linearization takes the unsaturated slope)
     "pid-saturated": (lambda mbs: _pid(mbs, ki=50.0, kd=4.8, reference=0.3, saturation=8.0), dict(at=([0.0, 0.0], [0.0, 0.0]))),
 }
@@ -68,6 +72,7 @@ MODELS = {
 WARNINGS = {
     "chain-moving": (exumodal.NonEquilibriumWarning,),
     "pid-chain-moving": (exumodal.NonEquilibriumWarning,),
+    "tensioned-string-unstretched": (exumodal.NonEquilibriumWarning,),
     "pid-saturated": (exumodal.NonEquilibriumWarning, exumodal.SaturationWarning),
 }
 
