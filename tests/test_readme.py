@@ -68,3 +68,15 @@ def test_the_controllers_python_runs(monkeypatch):
     table = re.findall(r"```console\n(.*?)```", text, flags=re.S)[0]
     assert printed[0] == table.strip()
     assert namespace["plant"].noutputs == 2 and namespace["plant"].nstates == 2
+
+
+def test_the_large_models_python_runs(monkeypatch):
+    """The large-models section's snippet runs as written: sparse matrices, and the band it prints is the one shown."""
+    text = section("Large models")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    printed = []
+    monkeypatch.setattr("builtins.print", lambda *values: printed.append(" ".join(str(v) for v in values)))
+    namespace = {}
+    exec(compile(blocks[0], "README.md", "exec"), namespace)
+    assert namespace["lin"].is_sparse and len(namespace["low"]) == 10 and len(namespace["near"]) == 4
+    assert printed == [re.findall(r"```console\n(.*?)```", text, flags=re.S)[0].strip()]
