@@ -56,27 +56,26 @@ def test_command_line_section_names_every_option(capsys, command):
     assert not missing, f"exumodal {command}: options not in the README's Command line section: {missing}"
 
 
-def test_the_controllers_python_runs(monkeypatch):
-    """The controllers section's snippets run in order in one namespace; its table is what they print."""
-    text = section("Controllers with states")
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+def run_section(title, monkeypatch):
+    """Run the section's Python snippets in order in one namespace; returns it, what they printed and the first console block."""
+    text = section(title)
     printed = []
     monkeypatch.setattr("builtins.print", lambda *values: printed.append(" ".join(str(v) for v in values)))
     namespace = {}
-    for block in blocks:
+    for block in re.findall(r"```python\n(.*?)```", text, flags=re.S):
         exec(compile(block, "README.md", "exec"), namespace)
-    table = re.findall(r"```console\n(.*?)```", text, flags=re.S)[0]
-    assert printed[0] == table.strip()
+    return namespace, printed, re.findall(r"```console\n(.*?)```", text, flags=re.S)[0].strip()
+
+
+def test_the_controllers_python_runs(monkeypatch):
+    """The controllers section's snippets run in order in one namespace; its table is what they print."""
+    namespace, printed, table = run_section("Controllers with states", monkeypatch)
+    assert printed[0] == table
     assert namespace["plant"].noutputs == 2 and namespace["plant"].nstates == 2
 
 
 def test_the_large_models_python_runs(monkeypatch):
     """The large-models section's snippet runs as written: sparse matrices, and the band it prints is the one shown."""
-    text = section("Large models")
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    printed = []
-    monkeypatch.setattr("builtins.print", lambda *values: printed.append(" ".join(str(v) for v in values)))
-    namespace = {}
-    exec(compile(blocks[0], "README.md", "exec"), namespace)
+    namespace, printed, band = run_section("Large models", monkeypatch)
     assert namespace["lin"].is_sparse and len(namespace["low"]) == 10 and len(namespace["near"]) == 4
-    assert printed == [re.findall(r"```console\n(.*?)```", text, flags=re.S)[0].strip()]
+    assert printed == [band]

@@ -23,6 +23,7 @@ from exudyn.itemInterface import LoadCoordinate
 from numpy.testing import assert_allclose
 
 import exumodal
+from exumodal.controllers import controllers_of
 from exumodal.linearize import SPARSE_ABOVE
 from exumodal.models import chain, flexible_arm, one_dof, radar
 
@@ -104,31 +105,36 @@ def assert_same_shapes(expected, actual):
         start = stop
 
 
-def both(mbs, **kwargs):
-    """The dense and the sparse linearization of one system (any warning expected by the caller)."""
-    return exumodal.linearize(mbs, sparse=False, **kwargs), exumodal.linearize(mbs, sparse=True, **kwargs)
+def both_of_model(mbs, name, **kwargs):
+    """Build MODELS[name] and linearize it dense and sparse, expecting its WARNINGS from each."""
+    build, model_kwargs = MODELS[name]
+    build(mbs)
+    mbs.Assemble()
+    with contextlib.ExitStack() as expected_warnings:
+        for warning in WARNINGS.get(name, ()):
+            expected_warnings.enter_context(pytest.warns(warning))
+        return tuple(exumodal.linearize(mbs, sparse=sparse, **model_kwargs, **kwargs) for sparse in (False, True))
+
+
+def assert_same_matrices(dense, sparse):
+    """M, D, K, G and the accelerations of both linearizations, the sparse one sparse."""
+    assert sparse.is_sparse and not dense.is_sparse
+    for field in ("M", "D", "K", "constraint_jacobian"):
+        expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
+        # Richardson-extrapolated (dense) against fourth-order central differences (sparse) where an item has no analytic Jacobian
+        assert_allclose(actual, expected, rtol=0, atol=1e-10 * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
+    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
+    assert sparse.labels == dense.labels
 
 
 @pytest.mark.parametrize("name", MODELS, ids=list(MODELS))
 def test_sparse_linearization_equals_the_dense_one(mbs, name):
     """M, D, K, G, multipliers and accelerations of the per-item assembly against Exudyn's dense export; the
     eigenvalues of both (dense QZ of each: the solvers are compared below) to 1e-10, shapes up to scale."""
-    build, kwargs = MODELS[name]
-    build(mbs)
-    mbs.Assemble()
-    with contextlib.ExitStack() as expected_warnings:
-        for warning in WARNINGS.get(name, ()):
-            expected_warnings.enter_context(pytest.warns(warning))
-        dense, sparse = both(mbs, **kwargs)
-    assert sparse.is_sparse and not dense.is_sparse
-    for field in ("M", "D", "K", "constraint_jacobian"):
-        expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
-        # Richardson-extrapolated (dense) against fourth-order central differences (sparse) where an item has no analytic Jacobian
-        assert_allclose(actual, expected, rtol=0, atol=1e-10 * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
+    dense, sparse = both_of_model(mbs, name)
+    assert_same_matrices(dense, sparse)
     assert_allclose(sparse.multipliers, dense.multipliers, rtol=1e-10, atol=1e-12)
-    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
     assert sparse.is_equilibrium == dense.is_equilibrium
-    assert sparse.labels == dense.labels
     assert sparse.controller_states.tolist() == dense.controller_states.tolist()
     expected, actual = exumodal.solve_modes(dense), exumodal.solve_modes(sparse, solver="dense")
     assert actual.kinds == expected.kinds
@@ -141,18 +147,10 @@ def test_sparse_linearization_equals_the_dense_one(mbs, name):
 @pytest.mark.parametrize("name", ["pid-filters-lag", "state-space-mimo", "pid-chain-moving", "pid-saturated"])
 def test_sparse_classical_analysis_equals_the_dense_one(mbs, name):
     """include_controllers=False: the controllers' matrices and states taken out of the sparse matrices as of the dense ones."""
-    build, kwargs = MODELS[name]
-    build(mbs)
-    mbs.Assemble()
-    with contextlib.ExitStack() as expected_warnings:
-        for warning in WARNINGS.get(name, ()):
-            expected_warnings.enter_context(pytest.warns(warning))
-        dense, sparse = both(mbs, include_controllers=False, **kwargs)
-    assert sparse.is_sparse and sparse.labels == dense.labels and not sparse.controller_states.any()
-    for field in ("M", "D", "K", "constraint_jacobian"):
-        expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
-        assert_allclose(actual, expected, rtol=0, atol=1e-10 * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
-    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
+    dense, sparse = both_of_model(mbs, name, include_controllers=False)
+    assert_same_matrices(dense, sparse)
+    states = {int(controller.states) for controller in controllers_of(mbs) if controller.states is not None}
+    assert states and not sparse.controller_states.any() and not any(label.node in states for label in sparse.labels)
 
 
 # models large enough for the Arnoldi solver (solve_modes solves fewer than 40 coordinates dense)
