@@ -84,10 +84,11 @@ def _pid(mbs, **options):
     exumodal.PIDController(mbs, sensor=handles.marker, kp=44.0, **options)
 
 
-def _pid_on_chain(mbs):
-    """A filtered PID with a lag on a moving chain, sensing mass 2 against mass 0 (relative sensing), pushing mass 3."""
-    markers = chain.build(mbs, n=4, damping=0.3, force=2.0).markers
-    exumodal.PIDController(mbs, sensor=(markers[2], markers[0]), actuator=markers[3], kp=30.0, ki=5.0, kd=1.5,
+def _pid_on_chain(mbs, n=4, sensed=(2, 0), actuated=3, force=2.0):
+    """A filtered PID with a lag on a chain (moving under ``force``), sensing one mass against another (relative
+    sensing), pushing a third."""
+    markers = chain.build(mbs, n=n, damping=0.3, force=force).markers
+    exumodal.PIDController(mbs, sensor=tuple(markers[i] for i in sensed), actuator=markers[actuated], kp=30.0, ki=5.0, kd=1.5,
                            derivative_filter=0.01, actuator_lag=0.002)
 
 
@@ -161,6 +162,8 @@ SOLVER_MODELS = {
     "arm-hub": lambda mbs: flexible_arm.build(mbs, n_elements=16, tip_mass=0.1, kp=2.0, kd=0.3),
     "arm-tip-sensed": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=5.0, kd=0.5, sensor="tip"),
     "arm-clamped": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=1e3),
+    # controller states (massless rows: a singular M) and relative sensing
+    "chain-pid": lambda mbs: _pid_on_chain(mbs, n=60, sensed=(40, 10), actuated=50, force=0.0),
 }
 
 
@@ -182,6 +185,8 @@ def test_sparse_solver_agrees_with_the_dense_one(mbs, name):
         assert mac == pytest.approx(1.0, abs=1e-6)
     assert sparse.band is not None and dense.band is None
     assert "deflated Arnoldi" in sparse.table()
+    if dense.controller_participation is not None:
+        assert_allclose(sparse.controller_participation, dense.controller_participation, rtol=0, atol=1e-8)
 
 
 def test_twenty_thousand_masses_against_the_closed_form(mbs):
