@@ -201,7 +201,10 @@ def modes_json(lin, result, at):
         ``labels``, ``is_equilibrium``), ``modes`` (per mode: ``kind``,
         ``eigenvalue`` [re, im] [1/s], ``f_n_hz``, ``f_d_hz``, ``zeta``,
         ``backward_error``, ``condition_number``, ``error_bound`` [1/s]
-        (null where infinite), ``shape``: [re, im] per coordinate) and ``is_stable``.
+        (null where infinite), ``shape``: [re, im] per coordinate), ``band``
+        (a sparse solve's disk where every eigenvalue was found: ``center``
+        [re, im] and ``radius`` [1/s], ``count``, ``check``; null for the dense
+        solver, which finds them all) and ``is_stable``.
     """
     modes = [
         dict(
@@ -234,7 +237,10 @@ def modes_json(lin, result, at):
         velocities=lin.velocities.tolist(),
         is_equilibrium=lin.is_equilibrium,
     )
-    return dict(labels=[str(label) for label in result.labels], operating_point=operating_point, modes=modes, is_stable=result.is_stable)
+    band = result.band
+    if band is not None:
+        band = dict(center=[band.center.real, band.center.imag], radius=band.radius, count=band.count, check=band.check)
+    return dict(labels=[str(label) for label in result.labels], operating_point=operating_point, modes=modes, band=band, is_stable=result.is_stable)
 
 
 def _modes(arguments, out):

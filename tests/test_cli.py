@@ -333,6 +333,22 @@ def test_param_lists_and_ints(tmp_path):
     assert_allclose(eigenvalues, expected[np.argsort(np.abs(expected))], rtol=1e-10)
 
 
+def test_modes_of_a_large_model_are_solved_sparse(tmp_path):
+    """models/chain.py with 600 masses and --n-modes: linearized and solved sparse, its band in the JSON; the two
+    lowest modes against the fixed-free chain's closed form omega_j = 2 sqrt(k/m) sin((2j - 1) pi / (2 (2n + 1)))."""
+    n = 600
+    done = run("modes", str(MODELS / "chain.py"), "--param", f"n={n}", "--param", "force=0.0", "--n-modes", "2", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    eigenvalues = np.array([complex(*mode["eigenvalue"]) for mode in report["modes"]])
+    expected = 2.0 * np.sqrt(100.0) * np.sin((2 * np.arange(1, 3) - 1) * np.pi / (2 * (2 * n + 1)))
+    assert_allclose(eigenvalues, 1j * expected, rtol=1e-9)
+    band = report["band"]
+    assert band["center"] == [0.0, 0.0] and band["radius"] > expected[-1] and band["count"] >= 4
+    assert "deflated Arnoldi" in band["check"]
+    assert json.loads(run("modes", TWO_MASS, "--json", cwd=tmp_path).stdout)["band"] is None
+
+
 # --- 4. never destroy a user's file ---------------------------------------------------------------------------
 
 
