@@ -11,6 +11,7 @@ Vibration Analysis", Sec. 4.12; the chain is half of a fixed-fixed one of
 
 import contextlib
 import math
+import runpy
 import sys
 from pathlib import Path
 
@@ -332,3 +333,19 @@ def test_first_order_items_are_linearized_dense(mbs):
     assert not lin.is_sparse and lin.size == SPARSE_ABOVE + 2
     first_order = [i for i, label in enumerate(lin.labels) if str(label) == "node2/q0"]
     assert_allclose(lin.K[first_order[0], first_order[0]], 1.0 / test_first_order.TAU, rtol=1e-9)
+
+
+def test_far_modes_keep_their_own_eigenvalues(mbs):
+    """The flexible arm of examples/flexible_arm.py with 1000 elements (6003 coordinates, condition numbers near
+    1e13): refining the modes far from the shift once turned four of its six lowest into copies of the lowest, each
+    with a smaller backward error. They are the six modes of a coarse mesh (40 elements, the dense solver) within
+    both results' error bounds."""
+    parameters = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "flexible_arm.py"))["PARAMETERS"]
+    flexible_arm.build(mbs, n_elements=1000, **parameters)
+    fine = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=6)
+    container = exu.SystemContainer()
+    coarse_model = container.AddSystem()
+    flexible_arm.build(coarse_model, n_elements=40, **parameters)
+    coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=6)
+    assert fine.band is not None and coarse.band is None
+    assert np.all(np.abs(fine.eigenvalues - coarse.eigenvalues) <= fine.error_bounds + coarse.error_bounds)

@@ -323,7 +323,10 @@ def _refined(bordered, factor, sigma, lam, X, Y):
     """Eigenvalues and right and left eigenvectors improved by residual inverse iteration with P(sigma)'s LU.
 
     x <- x - P(sigma)^-1 P(lambda) x and y <- y - P(sigma)^-H P(lambda)^H y (no new factorization), lambda
-    the two-sided Rayleigh functional's root. A step that does not lower a mode's backward error is not taken.
+    the two-sided Rayleigh functional's root. A step that does not lower a mode's backward error is not taken,
+    nor one that leaves its eigenvalue: far from sigma the iteration is drawn to the eigenpairs nearest sigma
+    (on a 6003-coordinate flexible arm four modes became copies of the lowest one, each with a smaller
+    backward error), so a step must stay nearer its own eigenvalue than half the distance to any other.
     """
     pencil = bordered.pencil
     residual = lambda values, V: values**2 * (pencil.M @ V) + values * (pencil.D @ V) + pencil.K @ V  # noqa: E731
@@ -331,12 +334,16 @@ def _refined(bordered, factor, sigma, lam, X, Y):
     # P(sigma)^H y = b  <=>  P(sigma)^T conj(y) = conj(b)
     solve_adjoint = lambda B: np.conj(factor.solve(np.conj(B), transpose=True))  # noqa: E731
     lam = _rayleigh(pencil, lam, X, Y)
+    start = lam.copy()
+    others = np.abs(start[:, None] - start[None, :])
+    np.fill_diagonal(others, np.inf)
+    reach = 0.5 * others.min(axis=1, initial=np.inf)
     for _ in range(_REFINEMENTS):
         X_new = X - factor.solve(residual(lam, X))
         Y_new = Y - solve_adjoint(adjoint(lam, Y))
         X_new, Y_new = X_new / np.linalg.norm(X_new, axis=0), Y_new / np.linalg.norm(Y_new, axis=0)
         lam_new = _rayleigh(pencil, lam, X_new, Y_new)
-        better = pencil.backward_errors(lam_new, X_new) < pencil.backward_errors(lam, X)
+        better = (pencil.backward_errors(lam_new, X_new) < pencil.backward_errors(lam, X)) & (np.abs(lam_new - start) < reach)
         X, Y, lam = np.where(better, X_new, X), np.where(better, Y_new, Y), np.where(better, lam_new, lam)
     return lam, X, Y
 
