@@ -6,7 +6,7 @@ rotational spring kp and damper kd at the root: the rigid-body mode becomes a
 damped swing of the whole arm, and the bending modes shift and get damped.
 
 ``python examples/flexible_arm.py --elements 2000`` meshes the link finely
-(12 005 coordinates): exumodal then linearizes sparse and finds the lowest
+(12 003 coordinates): exumodal then linearizes sparse and finds the lowest
 modes by shift-invert Arnoldi (the classical table needs the free hub's rigid
 mode, which only the dense solver finds, and is left out).
 """
