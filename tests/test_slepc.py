@@ -1,0 +1,180 @@
+"""solve_modes(..., solver="slepc"): SLEPc's TOAR on the same sparse problem as the Arnoldi solver.
+
+Expected values: the Arnoldi solver and the dense solver (companion QZ) on the
+same linearization, and the same SLEPc solve run serially; where slepc4py is
+not importable the SLEPc tests are skipped, but the error that names the
+install routes is tested everywhere.
+"""
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from exudyn.itemInterface import CoordinateConstraint
+from numpy.testing import assert_allclose
+
+import exumodal
+from exumodal.eigen.slepc import INSTALL
+from exumodal.models import chain, flexible_arm
+
+sys.path.insert(0, str(Path(__file__).parent))
+from helpers import add_chain  # noqa: E402
+
+SKIP_REASON = (
+    "slepc4py is not importable here: it is installed outside exumodal's requirements (Debian: apt-get install "
+    "python3-slepc4py-real python3-petsc4py-real, PETSC_DIR and SLEPC_DIR set; see exumodal.eigen.slepc.INSTALL)"
+)
+
+
+@pytest.fixture
+def slepc():
+    return pytest.importorskip("slepc4py", reason=SKIP_REASON)
+
+
+def constrained_chain(mbs):
+    """A controlled chain of 60 masses whose masses 10 and 30 are tied by a coordinate constraint (bordered form)."""
+    markers = chain.build(mbs, n=60, damping=0.3, force=0.0, controllers=[dict(sensor=0, actuator=59, kp=30.0, kd=1.5)]).markers
+    mbs.AddObject(CoordinateConstraint(markerNumbers=[markers[10], markers[30]]))
+
+
+MODELS = {
+    "chain-pd": lambda mbs: chain.build(
+        mbs, n=60, damping=0.3, force=0.0, controllers=[dict(sensor=0, actuator=59, kp=30.0, kd=1.5), dict(sensor=40, actuator=2, kp=20.0, kd=0.8)]
+    ),
+    "chain-constrained": constrained_chain,
+    "arm-hub": lambda mbs: flexible_arm.build(mbs, n_elements=16, tip_mass=0.1, kp=2.0, kd=0.3),
+    "arm-tip-sensed": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=5.0, kd=0.5, sensor="tip"),
+}
+
+
+def assert_same_modes(actual, expected):
+    """Eigenvalues to 1e-10 relative, or within both results' error bounds where an eigenvalue is worse conditioned
+    than that (the arm's lowest modes: condition numbers up to 1e11); the same kinds; shapes equal up to scale."""
+    tolerance = np.maximum(1e-10 * np.abs(expected.eigenvalues), actual.error_bounds + expected.error_bounds)
+    assert np.all(np.abs(actual.eigenvalues - expected.eigenvalues) <= tolerance)
+    assert actual.kinds == expected.kinds
+    for shape, reference in zip(actual.shapes.T, expected.shapes.T):
+        mac = abs(np.vdot(reference, shape)) / (np.linalg.norm(reference) * np.linalg.norm(shape))
+        assert mac == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", MODELS, ids=list(MODELS))
+def test_slepc_agrees_with_arnoldi_and_dense(slepc, mbs, name):
+    MODELS[name](mbs)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    result = exumodal.solve_modes(lin, n_modes=6, solver="slepc")
+    assert_same_modes(result, exumodal.solve_modes(lin, n_modes=6, solver="arnoldi"))
+    assert_same_modes(result, exumodal.solve_modes(lin.to_dense(), n_modes=6))
+    assert np.all(result.backward_errors < 1e-12)
+    assert "TOAR run on the transposed problem" in result.table()
+    assert result.band.count >= 12
+
+
+def test_constrained_modes_satisfy_the_constraint(slepc, mbs):
+    """The tied masses 10 and 30 move alike in every mode, and the eigenvalues are those of the dense null-space solve
+    to 1e-10 (a well-conditioned constrained problem)."""
+    constrained_chain(mbs)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    result = exumodal.solve_modes(lin, n_modes=8, solver="slepc")
+    assert_allclose(result.shapes[10], result.shapes[30], rtol=0, atol=1e-10)
+    assert_allclose(result.eigenvalues, exumodal.solve_modes(lin.to_dense(), n_modes=8).eigenvalues, rtol=1e-10)
+
+
+@pytest.mark.parametrize("sigma", [-1.0, 30.0], ids=["left-of-zero", "far-right"])
+def test_modes_nearest_a_real_shift(slepc, mbs, sigma):
+    """which='nearest' with a real shift (a real PETSc build's): the dense solver's modes nearest sigma; at 30 1/s the
+    eigenvalues are about equally far, where TOAR needs a larger subspace to converge."""
+    chain.build(mbs, n=200, damping=0.05, force=0.0, controllers=[dict(sensor=10, actuator=150, kp=20.0, kd=0.5)])
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    result = exumodal.solve_modes(lin, n_modes=4, sigma=sigma, which="nearest", solver="slepc")
+    dense = exumodal.solve_modes(lin.to_dense(), n_modes=4, sigma=sigma, which="nearest")
+    assert_allclose(result.eigenvalues, dense.eigenvalues, rtol=1e-10)
+    assert result.band.center == sigma
+
+
+def test_a_repeated_eigenvalue_is_found_twice(slepc, mbs):
+    """Two equal, uncoupled chains: every eigenvalue is double (of which a Krylov space holds one copy in exact
+    arithmetic); each copy is found, as the Arnoldi solver finds them."""
+    masses, springs, dampers = [1.0] * 30, [100.0] * 30, [0.2] * 30
+    add_chain(mbs, masses, springs, dampers)
+    add_chain(mbs, masses, springs, dampers)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    result = exumodal.solve_modes(lin, n_modes=6, solver="slepc")
+    arnoldi = exumodal.solve_modes(lin, n_modes=6, solver="arnoldi")
+    assert_allclose(result.eigenvalues, arnoldi.eigenvalues, rtol=1e-10)
+    assert_allclose(result.eigenvalues[::2], result.eigenvalues[1::2], rtol=1e-10)
+
+
+def test_rigid_modes_are_refused(slepc, mbs):
+    chain.build(mbs, n=60, stiffness=[0.0] + [100.0] * 59, force=0.0)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    with pytest.raises(exumodal.ModelError, match="the sparse solver does not find rigid-body modes .* solve dense"):
+        exumodal.solve_modes(lin, n_modes=3, solver="slepc")
+
+
+def test_a_complex_shift_needs_the_complex_build(slepc, mbs):
+    from petsc4py import PETSc
+
+    if np.iscomplexobj(np.zeros(1, PETSc.ScalarType)):
+        pytest.skip("this PETSc is the complex build, which takes complex shifts")
+    chain.build(mbs, n=60, force=0.0)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    with pytest.raises(exumodal.ParameterError, match=r"solver='slepc' with a real PETSc takes a real shift, got sigma=18\.8\d*j"):
+        exumodal.solve_modes(lin, n_modes=2, sigma=2j * math.pi * 3.0, which="nearest", solver="slepc")
+
+
+def test_missing_slepc4py_names_the_install_routes(mbs, monkeypatch):
+    """Runs with or without slepc4py: an import of it that fails (here made to) says how to install it."""
+    monkeypatch.setitem(sys.modules, "slepc4py", None)
+    chain.build(mbs, n=60, force=0.0)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, sparse=True)
+    with pytest.raises(ImportError, match=r"needs slepc4py and petsc4py.*apt-get install python3-slepc4py-real.*conda install") as raised:
+        exumodal.solve_modes(lin, n_modes=2, solver="slepc")
+    assert str(raised.value) == INSTALL
+
+
+MPI_SCRIPT = """
+import sys
+import numpy as np
+import exudyn as exu
+import exumodal
+from exumodal.models import chain
+from petsc4py import PETSc
+
+container = exu.SystemContainer()
+mbs = container.AddSystem()
+chain.build(mbs, n=300, damping=0.3, force=0.0, controllers=[dict(sensor=0, actuator=299, kp=30.0, kd=1.5)])
+mbs.Assemble()
+result = exumodal.solve_modes(exumodal.linearize(mbs, sparse=True), n_modes=6, solver="slepc")
+np.save(f"{sys.argv[1]}/rank{PETSc.COMM_WORLD.getRank()}.npy", result.eigenvalues)
+"""
+
+
+def test_two_mpi_processes_give_every_process_the_serial_result(slepc, mbs, tmp_path):
+    """`mpiexec -n 2 python script.py`: the matrices split by rows over two processes; each process returns the
+    eigenvalues of the serial Arnoldi solve (1e-10)."""
+    mpiexec = shutil.which("mpiexec")
+    if mpiexec is None:
+        pytest.skip("no mpiexec on this machine")
+    script = tmp_path / "modes.py"
+    script.write_text(MPI_SCRIPT)
+    # Open MPI refuses root and more processes than cores unless told; MPICH ignores these
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
+    subprocess.run([mpiexec, "-n", "2", sys.executable, str(script), str(tmp_path)], env=env, check=True, timeout=300)
+    chain.build(mbs, n=300, damping=0.3, force=0.0, controllers=[dict(sensor=0, actuator=299, kp=30.0, kd=1.5)])
+    mbs.Assemble()
+    serial = exumodal.solve_modes(exumodal.linearize(mbs, sparse=True), n_modes=6, solver="arnoldi")
+    for rank in range(2):
+        assert_allclose(np.load(tmp_path / f"rank{rank}.npy"), serial.eigenvalues, rtol=1e-10)
