@@ -23,6 +23,7 @@ from exumodal.eigen.slepc import INSTALL
 from exumodal.models import chain, flexible_arm
 
 sys.path.insert(0, str(Path(__file__).parent))
+import exudyn_models  # noqa: E402
 from helpers import add_chain  # noqa: E402
 
 SKIP_REASON = (
@@ -69,7 +70,10 @@ def test_slepc_agrees_with_arnoldi_and_dense(slepc, mbs, name):
     mbs.Assemble()
     lin = exumodal.linearize(mbs, sparse=True)
     result = exumodal.solve_modes(lin, n_modes=6, solver="slepc")
-    assert_same_modes(result, exumodal.solve_modes(lin, n_modes=6, solver="arnoldi"))
+    arnoldi = exumodal.solve_modes(lin, n_modes=6, solver="arnoldi")
+    assert_same_modes(result, arnoldi)
+    # condition numbers need the left eigenvectors, which the two solvers get from different runs
+    assert_allclose(result.condition_numbers, arnoldi.condition_numbers, rtol=1e-6)
     assert_same_modes(result, exumodal.solve_modes(lin.to_dense(), n_modes=6))
     assert np.all(result.backward_errors < 1e-12)
     assert "TOAR run on the transposed problem" in result.table()
@@ -114,8 +118,15 @@ def test_a_repeated_eigenvalue_is_found_twice(slepc, mbs):
     assert_allclose(result.eigenvalues[::2], result.eigenvalues[1::2], rtol=1e-10)
 
 
-def test_rigid_modes_are_refused(slepc, mbs):
-    chain.build(mbs, n=60, stiffness=[0.0] + [100.0] * 59, force=0.0)
+@pytest.mark.parametrize(
+    "build",
+    [lambda mbs: chain.build(mbs, n=60, stiffness=[0.0] + [100.0] * 59, force=0.0), lambda mbs: exudyn_models.ancf_thin_plate(mbs, n_elements=4)],
+    ids=["free-chain", "free-ancf-plate"],
+)
+def test_rigid_modes_are_refused(slepc, mbs, build):
+    """A free chain and a free ANCF plate (whose rigid modes round-off splits into a cluster near 0, found differently
+    by the runs on the problem and on its transpose): refused as the Arnoldi solver refuses them."""
+    build(mbs)
     mbs.Assemble()
     lin = exumodal.linearize(mbs, sparse=True)
     with pytest.raises(exumodal.ModelError, match="the sparse solver does not find rigid-body modes .* solve dense"):

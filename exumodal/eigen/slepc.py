@@ -217,10 +217,18 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
         if beyond.size and beyond.min() < radius:
             # an eigenvalue the right run missed: the band ends before it
             radius = float(beyond.min())
-        converged = len(values)
+        converged, unpaired = len(values), values[partner < 0]
         values, right, partner = values[partner >= 0], right[:, partner >= 0], partner[partner >= 0]
+        enough = _modes_inside(values, sigma, radius, which) >= n_modes
+        if unpaired.size and not enough:
+            solver.destroy()
+            advice = RIGID_ADVICE if sigma == 0 else "use solver='arnoldi' or another sigma"
+            raise ModelError(
+                f"solve_modes: SLEPc's runs on the problem and on its transpose disagree on the eigenvalues "
+                f"{np.array2string(unpaired, precision=3)} (a tight cluster: rigid-body modes split by round-off?); {advice}"
+            )
         # a larger subspace helps TOAR converge where it did not (eigenvalues about equally far from sigma)
-        if converged == k and _modes_inside(values, sigma, radius, which) >= n_modes or k >= limit:
+        if converged == k and enough or k >= limit:
             break
         solver.destroy()
         k = min(2 * k, limit)
