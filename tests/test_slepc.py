@@ -133,16 +133,22 @@ def test_rigid_modes_are_refused(slepc, mbs, build):
         exumodal.solve_modes(lin, n_modes=3, solver="slepc")
 
 
-def test_a_complex_shift_needs_the_complex_build(slepc, mbs):
+def test_a_complex_shift(slepc, mbs):
+    """The modes nearest 3 Hz (sigma = 2 pi i 3): the dense solver's in PETSc's complex build (PETSC_DIR, SLEPC_DIR of
+    it); refused with the way to that build in the real one."""
     from petsc4py import PETSc
 
-    if np.iscomplexobj(np.zeros(1, PETSc.ScalarType)):
-        pytest.skip("this PETSc is the complex build, which takes complex shifts")
-    chain.build(mbs, n=60, force=0.0)
+    chain.build(mbs, n=200, damping=0.05, force=0.0, controllers=[dict(sensor=10, actuator=150, kp=20.0, kd=0.5)])
     mbs.Assemble()
     lin = exumodal.linearize(mbs, sparse=True)
-    with pytest.raises(exumodal.ParameterError, match=r"solver='slepc' with a real PETSc takes a real shift, got sigma=18\.8\d*j"):
-        exumodal.solve_modes(lin, n_modes=2, sigma=2j * math.pi * 3.0, which="nearest", solver="slepc")
+    sigma = 2j * math.pi * 3.0
+    if not np.iscomplexobj(np.zeros(1, PETSc.ScalarType)):
+        with pytest.raises(exumodal.ParameterError, match=r"solver='slepc' with a real PETSc takes a real shift, got sigma=18\.8\d*j.*complex build"):
+            exumodal.solve_modes(lin, n_modes=4, sigma=sigma, which="nearest", solver="slepc")
+        return
+    result = exumodal.solve_modes(lin, n_modes=4, sigma=sigma, which="nearest", solver="slepc")
+    assert_allclose(result.eigenvalues, exumodal.solve_modes(lin.to_dense(), n_modes=4, sigma=sigma, which="nearest").eigenvalues, rtol=1e-10)
+    assert result.band.center == sigma
 
 
 def test_missing_slepc4py_names_the_install_routes(mbs, monkeypatch):

@@ -192,7 +192,7 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
     if np.iscomplexobj(sigma) and not np.iscomplexobj(np.zeros(1, PETSc.ScalarType)):
         raise ParameterError(
             f"solve_modes: solver='slepc' with a real PETSc takes a real shift, got sigma={sigma}: use PETSc's complex "
-            "build (python3-slepc4py-complex, PETSC_DIR and SLEPC_DIR of it) or solver='arnoldi'"
+            "build (apt-get install python3-slepc4py-complex python3-petsc4py-complex; PETSC_DIR and SLEPC_DIR ending in x86_64-linux-gnu-complex) or solver='arnoldi'"
         )
     bordered = BorderedPencil(lin)
     _check_columns(bordered, lin.labels)
