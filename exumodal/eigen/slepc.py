@@ -4,22 +4,27 @@ The same quadratic problem as :mod:`.sparse` (constraints bordered, G scaled
 by s = ||K||_1 / ||G||_1: :class:`~exumodal.eigen.sparse.BorderedPencil`)
 goes to SLEPc's PEP as P(lambda) = K + lambda D + lambda^2 M, its matrices
 distributed by rows over the MPI processes (PETSc's default split), the
-spectral transformation factorizing P(sigma) once with MUMPS where PETSc has
-it (SuperLU_dist, else PETSc's own serial LU otherwise). Run a script under
-``mpiexec -n N python script.py``: every process builds and linearizes the
-model (each holds the scipy matrices) and calls :func:`exumodal.solve_modes`;
-every process gets the same eigenpairs and so the same ``ModalResult``.
+spectral transformation factorizing P(sigma) with MUMPS where PETSc has it
+(else SuperLU_dist, else PETSc's own LU, which runs on one process only).
+Run a script under ``mpiexec -n N python script.py``: every process builds and
+linearizes the model (each holds the scipy matrices) and calls
+:func:`exumodal.solve_modes`; every process gets the same eigenpairs and so
+the same ``ModalResult``.
 
-slepc4py is not a dependency of exumodal (see :data:`INSTALL`). In a real
-PETSc build the shift must be real; a complex one needs PETSc's complex build.
+slepc4py is not a dependency of exumodal (see :data:`INSTALL`). A real PETSc
+build takes real shifts only; a complex shift needs PETSc's complex build.
 
 PEP computes right eigenvectors only. The left ones, for the condition numbers
 and error bounds, come from a second TOAR run on the transposed problem
-P(lambda)^T, asked for some more eigenvalues, as the Arnoldi solver gets them.
-That run is also the completeness check: both runs converge independently to
-the eigenvalues nearest sigma, and the band (every eigenvalue found) reaches
-as far as they agree: it ends before a right eigenvalue with no left partner
-and before a left eigenvalue with no right one (one the right run missed).
+P(lambda)^T (its own LU of P(sigma)^T), asked for some more eigenvalues, as
+the Arnoldi solver gets them. That run is also the completeness check: both
+runs converge independently to the eigenvalues nearest sigma, and the band
+(every eigenvalue found) reaches as far as they agree: it ends before a left
+eigenvalue with no right partner (one the right run missed); a right one with
+no left partner inside the modes asked for (a cluster such as rigid-body
+modes split by round-off) is refused. Both eigenvectors are then refined by
+residual inverse iteration with SLEPc's LU of P(sigma) (as in :mod:`.sparse`,
+whose extra per-mode factorizations for modes far from sigma are not made here).
 """
 
 import numpy as np
@@ -36,7 +41,7 @@ INSTALL = (
     "Debian/Ubuntu: apt-get install python3-slepc4py-real python3-petsc4py-real (PETSc with MUMPS, for the system "
     "Python and its numpy < 2: a venv with --system-site-packages, numpy<2, pyarrow<22), then "
     "export PETSC_DIR=/usr/lib/petscdir/petsc3.18/x86_64-linux-gnu-real SLEPC_DIR=/usr/lib/slepcdir/slepc3.18/x86_64-linux-gnu-real; "
-    "conda: conda install -c conda-forge slepc4py petsc4py mumps-mpi; "
+    "conda: conda install -c conda-forge petsc4py slepc4py; "
     "pip install petsc4py slepc4py builds PETSc from source (about 30 min, no MUMPS); "
     "or use solver='arnoldi'"
 )
@@ -183,8 +188,32 @@ def _pairs(values, left_values):
 def slepc_eigenpairs(lin, n_modes, sigma, which):
     """Eigenvalues with right and left eigenvectors enough for the ``n_modes`` modes asked for, and the band they fill.
 
-    Parameters and returns as :func:`exumodal.eigen.sparse.arnoldi_eigenpairs`, but for the last item, the
-    constraint residuals ||G x|| / (||G|| ||x||) per eigenvector (``info["constraint_residuals"]`` there).
+    Parameters
+    ----------
+    lin : LinearizedSystem
+        Sparse, with or without constraints (bordered).
+    n_modes : int
+    sigma : float or complex or None
+        The shift (None: 0); complex only in PETSc's complex build.
+    which : str
+        ``"smallest"`` or ``"nearest"``, as for :func:`exumodal.solve_modes`.
+
+    Returns
+    -------
+    pencil, selection, eigenvalues, right, left, far, band
+        As :func:`exumodal.eigen.sparse.arnoldi_eigenpairs` returns them, the same on every MPI process.
+    constraint_residuals : numpy.ndarray
+        ||G x|| / (||G|| ||x||) per eigenvector.
+
+    Raises
+    ------
+    ImportError
+        If slepc4py or petsc4py cannot be imported (:data:`INSTALL`).
+    ParameterError
+        If sigma is complex and PETSc real.
+    ModelError
+        If P(sigma) cannot be factorized, the two runs disagree on an eigenvalue among those asked for, or TOAR
+        does not converge.
     """
     PETSc, SLEPc = _slepc()
     if sigma is None:
