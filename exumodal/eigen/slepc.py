@@ -85,11 +85,15 @@ def _distributed(PETSc, A):
 
 
 def _factor_package(PETSc):
+    """The LU package of P(sigma): the first of :data:`_DIRECT` that PETSc has, else its own (one process only)."""
     for package in _DIRECT:
         if PETSc.Sys.hasExternalPackage(package):
             return package
     if PETSc.COMM_WORLD.getSize() > 1:
-        raise ModelError(f"solver='slepc' on {PETSc.COMM_WORLD.getSize()} MPI processes needs a PETSc with MUMPS or SuperLU_dist (this one has neither)")
+        raise ModelError(
+            f"solve_modes: solver='slepc' on {PETSc.COMM_WORLD.getSize()} MPI processes needs a PETSc with MUMPS or "
+            "SuperLU_dist for the LU of P(sigma) (this one has neither): run on one process or install such a PETSc"
+        )
     return "petsc"
 
 
@@ -173,8 +177,8 @@ class _Factor:
 
 
 def _pairs(values, left_values):
-    """Which left eigenvalue belongs to each right one (an assignment, kept where it is unambiguous, as the Arnoldi
-    solver pairs them), and which right ones found a partner."""
+    """Per right eigenvalue the index of its left one, -1 where none is: an assignment, kept where it is unambiguous
+    (as the Arnoldi solver pairs them)."""
     rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
     distance = np.abs(values[:, None] - values[None, :])
     np.fill_diagonal(distance, np.inf)
