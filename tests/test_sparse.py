@@ -349,3 +349,15 @@ def test_far_modes_keep_their_own_eigenvalues(mbs):
     coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=6)
     assert fine.band is not None and coarse.band is None
     assert np.all(np.abs(fine.eigenvalues - coarse.eigenvalues) <= fine.error_bounds + coarse.error_bounds)
+
+
+def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):
+    """A beam 1e9 times stiffer in shear and tension than in bending (P(0)'s condition near 1e15): Arnoldi's estimates
+    beyond the lowest modes are not eigenvalues and find no left partner (the dense solver calls the two lowest rigid,
+    its error bounds exceed them). Asking for 20 modes is refused after two such runs, with the condition: no copies
+    of modes, no doubling of the Arnoldi runs until the problem's size."""
+    flexible_arm.build(mbs, n_elements=100, length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e9, GA=5e9)
+    lin = exumodal.linearize(mbs)
+    pattern = r"20 modes cannot be confirmed: .* no left partner in 2 runs of up to \d+ eigenvalues.* condition of about [0-9]e\+1[4-7]"
+    with pytest.raises(exumodal.ModelError, match=pattern):
+        exumodal.solve_modes(lin, n_modes=20)

@@ -63,6 +63,8 @@ _CHECK_TOLERANCE = 1e-8
 _REAL = 1e-8
 # a right and a left eigenvalue of the same mode agree to this (relative) before they are refined together
 _MATCH = 1e-3
+# a band limited this often by Arnoldi estimates without a left partner stops growing (more estimates do not help)
+_UNPAIRED_ROUNDS = 2
 # steps of residual inverse iteration (Neumaier 1985) refining each right and left eigenvector with the LU of P(sigma)
 _REFINEMENTS = 2
 # a mode whose backward error stays above this gets one step of inverse iteration with its own LU of P(lambda)
@@ -218,6 +220,15 @@ def _left_vectors(T, values, rng, limit):
     return left, matched
 
 
+def _condition(bordered, sigma, factor):
+    """An estimate of the 1-norm condition of P(sigma) from its factor (Higham's estimator, a few solves)."""
+    P = bordered.at(sigma)
+    inverse = scipy.sparse.linalg.LinearOperator(
+        P.shape, matvec=factor.solve, rmatvec=lambda b: factor.solve(b, transpose=True), dtype=factor.dtype
+    )
+    return scipy.sparse.linalg.norm(P, 1) * scipy.sparse.linalg.onenormest(inverse)
+
+
 def _factor_at_zero(bordered, factorization):
     """The factor of P(0) = K (bordered with the constraints), refused where it is exactly singular."""
     try:
@@ -267,6 +278,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     left_T = ShiftInvert(bordered, sigma, gamma, factor, transpose=True)
     limit = 2 * bordered.size - 2
     k = min(2 * n_modes + 6, limit)
+    unpaired_rounds = 0
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
@@ -275,8 +287,18 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
             # the band shrinks to exclude what could not be judged (no left eigenvector)
             radius = min(radius, float(np.abs(1.0 / values[~matched]).min()))
             values, vectors, left = values[matched], vectors[:, matched], left[:, matched]
-        if _modes_inside(sigma + 1.0 / values, sigma, radius, which) >= n_modes or k >= limit or not finite:
+            unpaired_rounds += 1
+        inside = _modes_inside(sigma + 1.0 / values, sigma, radius, which)
+        if inside >= n_modes or k >= limit or not finite:
             break
+        if unpaired_rounds == _UNPAIRED_ROUNDS:
+            raise ModelError(
+                f"solve_modes: {n_modes} modes cannot be confirmed: Arnoldi's estimates beyond |lambda - {sigma:.6g}| = "
+                f"{radius:.6g} 1/s have no left partner in {unpaired_rounds} runs of up to {k} eigenvalues, they are not "
+                f"eigenvalues to working precision (P(sigma) has a 1-norm condition of about {_condition(bordered, sigma, factor):.0e}; "
+                "a stiff element on a fine mesh makes it so): ask for fewer modes, a shift sigma near the modes you need, "
+                "or solve dense (solver='dense') where the model fits"
+            )
         k = min(2 * k, limit)
     eigenvalues, right = _shapes(bordered, right_T, values, vectors)
     eigenvalues, right, left = _refined(bordered, factor, sigma, eigenvalues, right, left)
