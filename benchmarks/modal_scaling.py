@@ -176,7 +176,6 @@ def run_case(case, output):
     import exumodal
 
     exu.config.printToConsole = False
-    exu.SetWriteToConsole(False)
 
     def report(**record):
         with open(output, "a") as stream:
@@ -282,13 +281,14 @@ def print_scaling_row(name, records):
             f"  (LU {solve['lu']:6.2f} s, {solve['factorizations']} LU, {solve['applications']} applications; "
             f"{solve['distinct']}/{N_MODES} distinct, backward error {solve['backward_error']:.0e})"
         )
+    if limit:
+        plain = limit["lu"] + limit["arnoldi"]
+        line += f"\n{'':20s}limit: LU {limit['lu']:6.2f} s + eigs {limit['arnoldi']:6.2f} s ({limit['applications']} applications) = {plain:6.2f} s"
     if limit and solve:
         same = limit["lu"] + limit["arnoldi"] / limit["applications"] * solve["applications"]
         line += (
-            f"\n{'':20s}limit: LU {limit['lu']:6.2f} s + eigs {limit['arnoldi']:6.2f} s ({limit['applications']} applications) = "
-            f"{limit['lu'] + limit['arnoldi']:6.2f} s; at exumodal's {solve['applications']} applications {same:6.2f} s: "
-            f"exumodal / limit = {solve['seconds'] / same:5.1f} (target <= {TARGET_LIMIT_RATIO:g}), "
-            f"/ plain eigs limit = {solve['seconds'] / (limit['lu'] + limit['arnoldi']):5.1f}"
+            f"; at exumodal's {solve['applications']} applications {same:6.2f} s: "
+            f"exumodal / limit = {solve['seconds'] / same:5.1f} (target <= {TARGET_LIMIT_RATIO:g}), / plain eigs limit = {solve['seconds'] / plain:5.1f}"
         )
     if records["error"]:
         line += f"\n{'':20s}stopped: {records['error']}"
@@ -375,6 +375,7 @@ def main():
         if lin and solve:
             total, peak = lin["seconds"] + solve["seconds"], max(lin["peak_mb"], solve["peak_mb"]) / 1024
             verdict = "met" if total < TARGET_SECONDS and peak < TARGET_GB else "MISSED"
+            verdict += " (--quick: not the target's size)" if arguments.quick else ""
             print(f"  {model:6s} n = {coordinates}: {total:7.2f} s, {peak:5.2f} GB: {verdict}")
         else:
             print(f"  {model:6s} n = {coordinates}: not solved ({records['error']}): MISSED")
@@ -390,7 +391,7 @@ def print_comparison(model, ours, theirs):
     difference = max_relative_difference(exudyn["eigenvalues"], solve["eigenvalues"])
     print(
         f"  {model:6s} n = {coordinates:>5}: Exudyn {exudyn['seconds']:8.2f} s {_memory(exudyn)}; exumodal linearize + solve {total:6.2f} s: "
-        f"{exudyn['seconds'] / total:6.1f}x faster (solve alone {exudyn['seconds'] / solve['seconds']:6.1f}x); "
+        f"Exudyn / exumodal = {exudyn['seconds'] / total:6.1f} (solve alone {exudyn['seconds'] / solve['seconds']:6.1f}); "
         f"{N_MODES} lowest eigenvalues differ by {difference:.1e} (relative; exumodal's error bound {solve['error_bound']:.0e})"
         + (f"; from exumodal's dense solver by {max_relative_difference(ours['dense']['eigenvalues'], solve['eigenvalues']):.1e}, "
            f"Exudyn's from it by {max_relative_difference(ours['dense']['eigenvalues'], exudyn['eigenvalues']):.1e}" if "dense" in ours else "")
