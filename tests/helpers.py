@@ -1,6 +1,7 @@
 """Independent references for the tests: hand-assembled matrices and a dense numpy eigen-solve."""
 
 import numpy as np
+from pytest import approx
 
 
 def add_chain(mbs, masses, springs, dampers):
@@ -124,3 +125,14 @@ def rrd_components(path, entity, component):
         for key, value in zip(keys, batch.column(component).to_pylist()):
             rows[key if key is None or index == "mode_phase" else key / 1e9] = value
     return rows
+
+
+def assert_same_modes(actual, expected):
+    """Eigenvalues to 1e-10 relative, or within both results' error bounds where an eigenvalue is worse conditioned
+    than that (the arm's lowest modes: condition numbers up to 1e11); the same kinds; shapes equal up to scale."""
+    tolerance = np.maximum(1e-10 * np.abs(expected.eigenvalues), actual.error_bounds + expected.error_bounds)
+    assert np.all(np.abs(actual.eigenvalues - expected.eigenvalues) <= tolerance)
+    assert actual.kinds == expected.kinds
+    for shape, reference in zip(actual.shapes.T, expected.shapes.T):
+        mac = abs(np.vdot(reference, shape)) / (np.linalg.norm(reference) * np.linalg.norm(shape))
+        assert mac == approx(1.0, abs=1e-6)

@@ -24,7 +24,7 @@ from exumodal.models import chain, flexible_arm
 
 sys.path.insert(0, str(Path(__file__).parent))
 import exudyn_models  # noqa: E402
-from helpers import add_chain  # noqa: E402
+from helpers import add_chain, assert_same_modes  # noqa: E402
 
 SKIP_REASON = (
     "slepc4py is not importable here: it is installed outside exumodal's requirements (Debian: apt-get install "
@@ -51,17 +51,6 @@ MODELS = {
     "arm-hub": lambda mbs: flexible_arm.build(mbs, n_elements=16, tip_mass=0.1, kp=2.0, kd=0.3),
     "arm-tip-sensed": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=5.0, kd=0.5, sensor="tip"),
 }
-
-
-def assert_same_modes(actual, expected):
-    """Eigenvalues to 1e-10 relative, or within both results' error bounds where an eigenvalue is worse conditioned
-    than that (the arm's lowest modes: condition numbers up to 1e11); the same kinds; shapes equal up to scale."""
-    tolerance = np.maximum(1e-10 * np.abs(expected.eigenvalues), actual.error_bounds + expected.error_bounds)
-    assert np.all(np.abs(actual.eigenvalues - expected.eigenvalues) <= tolerance)
-    assert actual.kinds == expected.kinds
-    for shape, reference in zip(actual.shapes.T, expected.shapes.T):
-        mac = abs(np.vdot(reference, shape)) / (np.linalg.norm(reference) * np.linalg.norm(shape))
-        assert mac == pytest.approx(1.0, abs=1e-6)
 
 
 @pytest.mark.parametrize("name", MODELS, ids=list(MODELS))

@@ -35,7 +35,7 @@ import test_controllers  # noqa: E402
 import test_first_order  # noqa: E402
 import test_static  # noqa: E402
 from data import two_oscillators  # noqa: E402
-from helpers import add_chain, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
+from helpers import add_chain, assert_same_modes, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
 # the models of the test suite whose linearization is in the model's coordinates
 MODELS = {
@@ -178,12 +178,7 @@ def test_sparse_solver_agrees_with_the_dense_one(mbs, name):
     n_modes = 6
     dense = exumodal.solve_modes(lin.to_dense(), n_modes=n_modes)
     sparse = exumodal.solve_modes(lin, n_modes=n_modes, solver="arnoldi")
-    tolerance = np.maximum(1e-10 * np.abs(dense.eigenvalues), dense.error_bounds + sparse.error_bounds)
-    assert np.all(np.abs(sparse.eigenvalues - dense.eigenvalues) <= tolerance)
-    assert sparse.kinds == dense.kinds
-    for expected, actual in zip(dense.shapes.T, sparse.shapes.T):
-        mac = abs(np.vdot(expected, actual)) / (np.linalg.norm(expected) * np.linalg.norm(actual))
-        assert mac == pytest.approx(1.0, abs=1e-6)
+    assert_same_modes(sparse, dense)
     assert sparse.band is not None and dense.band is None
     assert "deflated Arnoldi" in sparse.table()
     if dense.controller_participation is not None:
