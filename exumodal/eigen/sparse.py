@@ -148,16 +148,17 @@ def _complete(T, values, vectors, rng):
     size = 2 * T.N
     while True:
         Q, _ = np.linalg.qr(vectors)
-        H = Q.conj().T @ np.column_stack([T(q) for q in Q.T])
+        Q_H = np.ascontiguousarray(Q.conj().T)
+        H = Q_H @ np.column_stack([T(q) for q in Q.T])
         room = size - 2 - Q.shape[1]
         if room <= 0:
             outside = 0.0
             break
 
-        def deflated(v, Q=Q):
-            v = v - Q @ (Q.conj().T @ v)
+        def deflated(v, Q=Q, Q_H=Q_H):
+            v = v - Q @ (Q_H @ v)
             t = T(v)
-            return t - Q @ (Q.conj().T @ t)
+            return t - Q @ (Q_H @ t)
 
         operator = scipy.sparse.linalg.LinearOperator((size, size), matvec=deflated, dtype=complex)
         extra_values, extra_vectors = _eigs(operator, min(2, room), rng, tol=_CHECK_TOLERANCE)
@@ -168,18 +169,22 @@ def _complete(T, values, vectors, rng):
         added = []
         for nu, z in zip(extra_values[inside], extra_vectors[:, inside].T):
             # z is an eigenvector of the deflated operator: T's is z + Q c with (nu I - H) c = Q^H T z
-            c = np.linalg.lstsq(nu * np.eye(len(H)) - H, Q.conj().T @ T(z), rcond=None)[0]
+            c = np.linalg.lstsq(nu * np.eye(len(H)) - H, Q_H @ T(z), rcond=None)[0]
             added.append(z + Q @ c)
         values = np.concatenate([values, extra_values[inside]])
         vectors = np.column_stack([vectors] + added)
     return values, vectors, outside
 
 
-def _found(T, k, rng):
-    """The k eigenpairs of T of largest |nu| (the finite ones), completed by :func:`_complete`; whether none was infinite."""
+def _found(T, k, rng, complete=True):
+    """The k eigenpairs of T of largest |nu| (the finite ones), completed by :func:`_complete` unless ``complete`` is
+    False; the largest |nu| outside (None where not completed or the check converged to nothing); whether none was
+    infinite."""
     values, vectors = _eigs(T.operator(), k, rng)
     finite = np.abs(values) > _INFINITE * np.abs(values).max()
-    values, vectors, outside = _complete(T, values[finite], vectors[:, finite], rng)
+    values, vectors, outside = values[finite], vectors[:, finite], None
+    if complete:
+        values, vectors, outside = _complete(T, values, vectors, rng)
     return values, vectors, outside, bool(finite.all())
 
 
@@ -197,14 +202,17 @@ def _modes_inside(eigenvalues, sigma, radius, which):
 def _left_vectors(T, values, rng, limit):
     """Left eigenvectors y (y^H P(lambda) = 0) of the right problem's eigenvalues ``nu``, from the transposed problem.
 
-    The transposed problem has the same eigenvalues: its Arnoldi run (asked for some more) is completed
-    like the right one and each right eigenvalue paired with the nearest left one (an assignment, kept
-    where it is unambiguous; both are refined together afterwards); y is the conjugate eigenvector. Returns the left vectors and which right eigenvalues found a partner
-    (one at the band's edge, in a cluster, may not).
+    The transposed problem has the same eigenvalues: its Arnoldi run (asked for some more) pairs each
+    right eigenvalue with the nearest left one (an assignment, kept where it is unambiguous; both are
+    refined together afterwards); y is the conjugate eigenvector. Where a right eigenvalue finds no
+    partner (a repeated eigenvalue's second copy, which one Arnoldi run can miss) the run is repeated
+    and completed like the right one, then with a larger margin. Returns the left vectors and which
+    right eigenvalues found a partner (one at the band's edge, in a cluster, may not).
     """
     margin = max(6, len(values) // 2)
-    for _ in range(2):
-        left_values, left_vectors, _, _ = _found(T, min(len(values) + margin, limit), rng)
+    for attempt in range(3):
+        # the first run is not completed: a second copy of a repeated eigenvalue, which it can miss, is then sought
+        left_values, left_vectors, _, _ = _found(T, min(len(values) + margin, limit), rng, complete=attempt > 0)
         rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
         # a pair is unambiguous if its left eigenvalue is nearer than half the right one's distance to the others
         distance = np.abs(values[:, None] - values[None, :])
@@ -214,7 +222,8 @@ def _left_vectors(T, values, rng, limit):
         matched[rows] = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
         if matched.all():
             break
-        margin *= 2
+        if attempt > 0:
+            margin *= 2
     left = np.zeros((T.N, len(values)), dtype=complex)
     left[:, rows] = left_vectors[: T.N, columns].conj()
     return left, matched
