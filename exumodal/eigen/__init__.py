@@ -13,7 +13,6 @@ Two solvers behind one :func:`solve_modes`, their eigenpairs judged alike
 import warnings
 
 import numpy as np
-import scipy.sparse
 
 from ..checks import positive_integer, real_number
 from ..errors import AccuracyWarning, InputTypeError, ModelError, ParameterError

@@ -28,12 +28,11 @@ whose extra per-mode factorizations for modes far from sigma are not made here).
 """
 
 import numpy as np
-import scipy.optimize
 import scipy.sparse
 
 from ..errors import ModelError, ParameterError
 from ..results import Band
-from .sparse import _MATCH, RIGID_ADVICE, BorderedPencil, _check_columns, _constraint_residuals, _modes_inside, _refined
+from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _constraint_residuals, _modes_inside, _refined, partners
 
 #: how to get slepc4py; named in the error when it cannot be imported
 INSTALL = (
@@ -176,19 +175,6 @@ class _Factor:
         return solution.reshape(rhs.shape)
 
 
-def _pairs(values, left_values):
-    """Per right eigenvalue the index of its left one, -1 where none is: an assignment, kept where it is unambiguous
-    (as the Arnoldi solver pairs them)."""
-    rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
-    distance = np.abs(values[:, None] - values[None, :])
-    np.fill_diagonal(distance, np.inf)
-    allowed = np.maximum(_MATCH * np.abs(values), 0.5 * distance.min(axis=1, initial=np.inf))
-    partner = np.full(len(values), -1)
-    good = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
-    partner[rows[good]] = columns[good]
-    return partner
-
-
 def slepc_eigenpairs(lin, n_modes, sigma, which):
     """Eigenvalues with right and left eigenvectors enough for the ``n_modes`` modes asked for, and the band they fill.
 
@@ -240,7 +226,7 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
         asked = min(k + max(6, k // 2), limit)
         left_values, left_vectors, left_solver = _toar(PETSc, SLEPc, pencil, asked, sigma, transpose=True)
         left_solver.destroy()
-        partner = _pairs(values, left_values)
+        partner = partners(values, left_values)
         distance = np.abs(values - sigma)
         radius = float(distance.max(initial=0.0))
         if (partner < 0).any():

@@ -213,20 +213,28 @@ def _left_vectors(T, values, rng, limit):
     for attempt in range(3):
         # the first run is not completed: a second copy of a repeated eigenvalue, which it can miss, is then sought
         left_values, left_vectors, _, _ = _found(T, min(len(values) + margin, limit), rng, complete=attempt > 0)
-        rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
-        # a pair is unambiguous if its left eigenvalue is nearer than half the right one's distance to the others
-        distance = np.abs(values[:, None] - values[None, :])
-        np.fill_diagonal(distance, np.inf)
-        allowed = np.maximum(_MATCH * np.abs(values), 0.5 * distance.min(axis=1, initial=np.inf))
-        matched = np.zeros(len(values), dtype=bool)
-        matched[rows] = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
+        partner = partners(values, left_values)
+        matched = partner >= 0
         if matched.all():
             break
         if attempt > 0:
             margin *= 2
     left = np.zeros((T.N, len(values)), dtype=complex)
-    left[:, rows] = left_vectors[: T.N, columns].conj()
+    left[:, matched] = left_vectors[: T.N, partner[matched]].conj()
     return left, matched
+
+
+def partners(values, left_values):
+    """Per right eigenvalue the index of its left one, -1 where none is: an assignment (nearest in all), kept where
+    it is unambiguous: the left eigenvalue nearer than half the right one's distance to the others (or _MATCH)."""
+    rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
+    distance = np.abs(values[:, None] - values[None, :])
+    np.fill_diagonal(distance, np.inf)
+    allowed = np.maximum(_MATCH * np.abs(values), 0.5 * distance.min(axis=1, initial=np.inf))
+    partner = np.full(len(values), -1)
+    good = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
+    partner[rows[good]] = columns[good]
+    return partner
 
 
 def _condition(bordered, sigma, factor):
