@@ -37,6 +37,8 @@ import test_static  # noqa: E402
 from data import two_oscillators  # noqa: E402
 from helpers import add_chain, assert_same_modes, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
+# a beam 1e9 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
+STIFF_BEAM = dict(length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e9, GA=5e9)
 # the models of the test suite whose linearization is in the model's coordinates
 MODELS = {
     "one-dof": (lambda mbs: one_dof.build(mbs, k=100.0, c=7.2, kp=44.0, kd=4.8, force=10.0), dict(at="static")),
@@ -347,12 +349,27 @@ def test_far_modes_keep_their_own_eigenvalues(mbs):
 
 
 def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):
-    """A beam 1e9 times stiffer in shear and tension than in bending (P(0)'s condition near 1e15): Arnoldi's estimates
-    beyond the lowest modes are not eigenvalues and find no left partner (the dense solver calls the two lowest rigid,
-    its error bounds exceed them). Asking for 20 modes is refused after two such runs, with the condition: no copies
-    of modes, no doubling of the Arnoldi runs until the problem's size."""
-    flexible_arm.build(mbs, n_elements=100, length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e9, GA=5e9)
+    """A beam 1e9 times stiffer in shear and tension than in bending (P(0)'s condition near 1e14) with its PD
+    controller sensing the tip's rotation (non-collocated: a non-symmetric pencil, whose left vectors come from the
+    transposed problem): Arnoldi's estimates beyond the lowest modes are not eigenvalues and find no left partner (the
+    dense solver calls the two lowest rigid, its error bounds exceed them). Asking for 20 modes is refused after two
+    such runs, with the condition: no copies of modes, no doubling of the Arnoldi runs until the problem's size."""
+    flexible_arm.build(mbs, n_elements=100, sensor="tip_angle", **STIFF_BEAM)
     lin = exumodal.linearize(mbs)
-    pattern = r"20 modes cannot be confirmed: .* no left partner in 2 runs of up to \d+ eigenvalues.* condition of about [0-9]e\+1[4-7]"
+    assert not np.allclose(lin.K.toarray(), lin.K.toarray().T)
+    pattern = r"20 modes cannot be confirmed: .* no left partner in 2 runs of up to \d+ eigenvalues.* condition of about [0-9]e\+1[3-7]"
+    with pytest.raises(exumodal.ModelError, match=pattern):
+        exumodal.solve_modes(lin, n_modes=20)
+
+
+def test_estimates_of_a_symmetric_pencil_too_ill_conditioned_to_tell_from_zero_are_refused(mbs):
+    """The same beam with the collocated hub controller (symmetric M, D, K: the left vectors are the conjugates of the
+    right ones, no transposed run to disagree): the far estimates' error bounds exceed them, as the dense solver's
+    do, and the solve is refused with their condition numbers, not returned as modes."""
+    flexible_arm.build(mbs, n_elements=100, sensor="hub", **STIFF_BEAM)
+    lin = exumodal.linearize(mbs)
+    dense = exumodal.solve_modes(lin.to_dense(), n_modes=2)
+    assert dense.kinds == ("rigid", "rigid")  # the independent verdict: zero within the dense error bounds
+    pattern = r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\): rigid-body modes, or estimates too ill-conditioned"
     with pytest.raises(exumodal.ModelError, match=pattern):
         exumodal.solve_modes(lin, n_modes=20)

@@ -156,8 +156,14 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
 
         pencil, to_coordinates, eigenvalues, right, left, far, band, residuals = slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
     eigenvalues, shapes, left, kinds, bounds, conditions, far = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
-    if band is not None and "rigid" in kinds:
-        raise ModelError(f"solve_modes: an eigenvalue found is zero within its error bound; {RIGID_ADVICE}")
+    rigid = np.asarray(kinds) == "rigid"
+    if band is not None and rigid.any():
+        raise ModelError(
+            f"solve_modes: {np.count_nonzero(rigid)} eigenvalue(s) found are zero within their error bounds (up to "
+            f"{bounds[rigid].max():.1e} 1/s; condition numbers up to {conditions[rigid].max():.0e}): rigid-body modes, or "
+            "estimates too ill-conditioned to tell from zero (a stiff element on a fine mesh: ask for a shift sigma near the "
+            f"modes you need); {RIGID_ADVICE}"
+        )
     key = _distance(eigenvalues, sigma, which)
     order = np.lexsort((eigenvalues.real, key))
     if n_modes is not None:

@@ -259,7 +259,7 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
         )
     left = left_vectors[:, partner].conj()
     inside = np.abs(values - sigma) <= radius
-    values, right, left = _refined(bordered, _Factor(PETSc, solver), sigma, values[inside], right[:, inside], left[:, inside])
+    values, right, left, _ = _refined(bordered, _Factor(PETSc, solver), values[inside], right[:, inside], left[:, inside])
     solver.destroy()
     far = radius - np.abs(values - sigma)
     band = Band(

@@ -21,13 +21,15 @@ scaled by s = ||K||_1 / ||G||_1 (without it an Exudyn flexible arm with
 
 A missed mode cannot pass silently: ARPACK finds the eigenvalues of largest
 |nu|, i.e. inside a disk |lambda - sigma| < R; a second Arnoldi run on T with
-the found invariant subspace deflated, (I - Q Q^H) T (I - Q Q^H), must find
+the found invariant subspace deflated, (I - Q Q^H) T, must find
 its dominant eigenvalue outside that disk. One that lies inside (an
 eigenvalue ARPACK missed, a second copy of a repeated one) is added to the
 found ones and the check is repeated; the result's ``band`` says what was
 verified. Left eigenvectors, for the condition numbers and error bounds of
-the dense solver, come from the same Arnoldi on the transposed problem
-(the same LU, transposed solves).
+the dense solver, are the conjugates of the right ones where M, D, K are
+symmetric (a passive structure, collocated control), and otherwise come
+from the same Arnoldi on the transposed problem (the same LU, transposed
+solves).
 """
 
 import numpy as np
@@ -65,10 +67,14 @@ _REAL = 1e-8
 _MATCH = 1e-3
 # a band limited this often by Arnoldi estimates without a left partner stops growing (more estimates do not help)
 _UNPAIRED_ROUNDS = 2
+# M, D, K symmetric to this (relative, 1-norm): the left eigenvectors are the conjugates of the right ones
+_SYMMETRIC = 1e-12
 # steps of residual inverse iteration (Neumaier 1985) refining each right and left eigenvector with the LU of P(sigma)
 _REFINEMENTS = 2
-# a mode whose backward error stays above this gets one step of inverse iteration with its own LU of P(lambda)
+# a mode whose backward error stays above this after refinement gets inverse iteration with its own LU of P(lambda)
 _POLISHED = 1e-14
+# at most this many steps of inverse iteration with a mode's own LU
+_POLISH_STEPS = 4
 
 
 class BorderedPencil:
@@ -137,35 +143,55 @@ def _eigs(operator, k, rng, tol=None):
         return stopped.eigenvalues, stopped.eigenvectors
 
 
+def _conjugate_closed(values, vectors):
+    """The eigenpairs of a real operator with every complex one's conjugate (ARPACK may return one of a pair)."""
+    complex_ = np.abs(values.imag) > _REAL * np.abs(values)
+    distance = np.abs(values[complex_, None] - values.conj()[None, complex_])
+    lonely = np.flatnonzero(complex_)[distance.min(axis=1, initial=np.inf) > _REAL * np.abs(values[complex_])]
+    return np.concatenate([values, values[lonely].conj()]), np.column_stack([vectors, vectors[:, lonely].conj()])
+
+
+def _basis(values, vectors, real):
+    """An orthonormal basis of the eigenvectors' span: real (Re and Im of one of each conjugate pair) where ``real``."""
+    if not real:
+        return np.linalg.qr(vectors)[0]
+    upper = values.imag >= 0  # conjugate-closed: the other of each pair adds nothing to the real span
+    return np.linalg.qr(np.column_stack([vectors[:, upper].real, vectors[:, upper & (values.imag > 0)].imag]))[0]
+
+
 def _complete(T, values, vectors, rng):
     """The eigenpairs of T of largest |nu| with those a deflated Arnoldi run finds at or above the smallest |nu| found.
 
-    Each round deflates the found invariant subspace, (I - Q Q^H) T (I - Q Q^H), and adds the
+    Each round deflates the found invariant subspace, (I - Q Q^H) T, and adds the
     eigenvectors of T behind what the deflated run finds inside the band (their accuracy is the
-    check run's, which their backward errors show). Also returns the largest |nu| the last
-    deflated run found (outside the band), or None if that run converged to nothing.
+    check run's, which their backward errors show). For a real T the found set is closed under
+    conjugation and Q is real, so that the check runs in real arithmetic. Also returns the largest
+    |nu| the last deflated run found (outside the band), or None if that run converged to nothing.
     """
     size = 2 * T.N
+    real = not np.issubdtype(T.dtype, np.complexfloating)
     while True:
-        Q, _ = np.linalg.qr(vectors)
+        if real:
+            values, vectors = _conjugate_closed(values, vectors)
+        Q = _basis(values, vectors, real)
         Q_H = np.ascontiguousarray(Q.conj().T)
-        H = Q_H @ np.column_stack([T(q) for q in Q.T])
         room = size - 2 - Q.shape[1]
         if room <= 0:
             outside = 0.0
             break
 
         def deflated(v, Q=Q, Q_H=Q_H):
-            v = v - Q @ (Q_H @ v)
+            # (I - Q Q^H) T has the spectrum of (I - Q Q^H) T (I - Q Q^H): T Q = Q H is projected out
             t = T(v)
             return t - Q @ (Q_H @ t)
 
-        operator = scipy.sparse.linalg.LinearOperator((size, size), matvec=deflated, dtype=complex)
+        operator = scipy.sparse.linalg.LinearOperator((size, size), matvec=deflated, dtype=T.dtype)
         extra_values, extra_vectors = _eigs(operator, min(2, room), rng, tol=_CHECK_TOLERANCE)
         outside = float(np.abs(extra_values).max()) if len(extra_values) else None
         inside = np.abs(extra_values) >= (1.0 - _EDGE) * np.abs(values).min()
         if not inside.any():
             break
+        H = Q_H @ np.column_stack([T(q) for q in Q.T])
         added = []
         for nu, z in zip(extra_values[inside], extra_vectors[:, inside].T):
             # z is an eigenvector of the deflated operator: T's is z + Q c with (nu I - H) c = Q^H T z
@@ -237,6 +263,12 @@ def partners(values, left_values):
     return partner
 
 
+def _symmetric(pencil):
+    """Whether M, D and K are symmetric (to :data:`_SYMMETRIC`): a passive structure, collocated control."""
+    norm = scipy.sparse.linalg.norm
+    return all(norm(A - A.T, 1) <= _SYMMETRIC * norm(A, 1) for A in (pencil.M, pencil.D, pencil.K))
+
+
 def _condition(bordered, sigma, factor):
     """An estimate of the 1-norm condition of P(sigma) from its factor (Higham's estimator, a few solves)."""
     P = bordered.at(sigma)
@@ -296,14 +328,16 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     limit = 2 * bordered.size - 2
     k = min(2 * n_modes + 6, limit)
     unpaired_rounds = 0
+    symmetric = _symmetric(bordered.pencil)
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
-        left, matched = _left_vectors(left_T, values, rng, limit)
+        # a symmetric pencil's left vectors are the conjugates of the right ones (below)
+        left, matched = (None, np.ones(len(values), dtype=bool)) if symmetric else _left_vectors(left_T, values, rng, limit)
         if not matched.all():
             # the band shrinks to exclude what could not be judged (no left eigenvector)
             radius = min(radius, float(np.abs(1.0 / values[~matched]).min()))
-            values, vectors, left = values[matched], vectors[:, matched], left[:, matched]
+            values, vectors, left = values[matched], vectors[:, matched], left[:, matched]  # never symmetric
             unpaired_rounds += 1
         inside = _modes_inside(sigma + 1.0 / values, sigma, radius, which)
         if inside >= n_modes or k >= limit or not finite:
@@ -318,8 +352,10 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
             )
         k = min(2 * k, limit)
     eigenvalues, right = _shapes(bordered, right_T, values, vectors)
-    eigenvalues, right, left = _refined(bordered, factor, sigma, eigenvalues, right, left)
-    eigenvalues, right, left, polished = _polished(bordered, factorization, eigenvalues.astype(complex), right, left)
+    if symmetric:  # y^H P(lambda) = 0 <=> P(conj lambda) y = 0 <=> y = conj(x)
+        left = right.conj()
+    eigenvalues, right, left, errors = _refined(bordered, factor, eigenvalues.astype(complex), right, left, symmetric)
+    eigenvalues, right, left, polished = _polished(bordered, factorization, eigenvalues, right, left, errors)
     far = radius - np.abs(eigenvalues - sigma)
 
     band = Band(
@@ -358,41 +394,56 @@ def _rayleigh(pencil, lam, X, Y):
     return refined
 
 
-def _refined(bordered, factor, sigma, lam, X, Y):
+def _refined(bordered, factor, lam, X, Y, symmetric=False):
     """Eigenvalues and right and left eigenvectors improved by residual inverse iteration with P(sigma)'s LU.
 
-    x <- x - P(sigma)^-1 P(lambda) x and y <- y - P(sigma)^-H P(lambda)^H y (no new factorization), lambda
-    the two-sided Rayleigh functional's root. A step that does not lower a mode's backward error is not taken,
+    x <- x - P(sigma)^-1 P(lambda) x and y <- y - P(sigma)^-H P(lambda)^H y (no new factorization; y = conj(x)
+    where the pencil is ``symmetric``), lambda the two-sided Rayleigh functional's root, for the modes whose
+    backward error is above :data:`_POLISHED`. A step that does not lower a mode's backward error is not taken,
     nor one that leaves its eigenvalue: far from sigma the iteration is drawn to the eigenpairs nearest sigma
     (on a 6003-coordinate flexible arm four modes became copies of the lowest one, each with a smaller
     backward error), so a step must stay nearer its own eigenvalue than half the distance to any other.
+    Returns the eigenpairs and their backward errors.
     """
     pencil = bordered.pencil
     residual = lambda values, V: values**2 * (pencil.M @ V) + values * (pencil.D @ V) + pencil.K @ V  # noqa: E731
     adjoint = lambda values, V: values.conj() ** 2 * (pencil.M.T @ V) + values.conj() * (pencil.D.T @ V) + pencil.K.T @ V  # noqa: E731
     # P(sigma)^H y = b  <=>  P(sigma)^T conj(y) = conj(b)
     solve_adjoint = lambda B: np.conj(factor.solve(np.conj(B), transpose=True))  # noqa: E731
-    lam = _rayleigh(pencil, lam, X, Y)
+    X, Y = X.astype(complex), Y.astype(complex)
     start = lam.copy()
     others = np.abs(start[:, None] - start[None, :])
     np.fill_diagonal(others, np.inf)
     reach = 0.5 * others.min(axis=1, initial=np.inf)
-    for _ in range(_REFINEMENTS):
-        X_new = X - factor.solve(residual(lam, X))
-        Y_new = Y - solve_adjoint(adjoint(lam, Y))
-        X_new, Y_new = X_new / np.linalg.norm(X_new, axis=0), Y_new / np.linalg.norm(Y_new, axis=0)
-        lam_new = _rayleigh(pencil, lam, X_new, Y_new)
-        better = (pencil.backward_errors(lam_new, X_new) < pencil.backward_errors(lam, X)) & (np.abs(lam_new - start) < reach)
-        X, Y, lam = np.where(better, X_new, X), np.where(better, Y_new, Y), np.where(better, lam_new, lam)
-    return lam, X, Y
-
-
-def _polished(bordered, factorization, lam, X, Y):
-    """Modes whose backward error is above :data:`_POLISHED` after refinement: one step of inverse iteration each with
-    its own LU of P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with
-    P(sigma)'s condition). Returns the improved eigenpairs and the number of extra factorizations."""
-    pencil = bordered.pencil
     errors = pencil.backward_errors(lam, X)
+
+    def take(todo, lam_new, X_new, Y_new):
+        errors_new = pencil.backward_errors(lam_new, X_new)
+        better = (errors_new < errors[todo]) & (np.abs(lam_new - start[todo]) < reach[todo])
+        taken = todo[better]
+        X[:, taken], Y[:, taken], lam[taken], errors[taken] = X_new[:, better], Y_new[:, better], lam_new[better], errors_new[better]
+
+    for _ in range(_REFINEMENTS):
+        todo = np.flatnonzero(errors > _POLISHED)
+        if not todo.size:
+            break
+        X_new = X[:, todo] - factor.solve(residual(lam[todo], X[:, todo]))
+        X_new = X_new / np.linalg.norm(X_new, axis=0)
+        if symmetric:
+            Y_new = X_new.conj()
+        else:
+            Y_new = Y[:, todo] - solve_adjoint(adjoint(lam[todo], Y[:, todo]))
+            Y_new = Y_new / np.linalg.norm(Y_new, axis=0)
+        take(todo, _rayleigh(pencil, lam[todo], X_new, Y_new), X_new, Y_new)
+    return lam, X, Y, errors
+
+
+def _polished(bordered, factorization, lam, X, Y, errors):
+    """Modes whose backward error is above :data:`_POLISHED` after refinement: inverse iteration with their own LU of
+    P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with P(sigma)'s condition),
+    up to :data:`_POLISH_STEPS` steps, each kept where it lowers the backward error. Returns the improved eigenpairs
+    and the number of extra factorizations."""
+    pencil = bordered.pencil
     count = 0
     for j in np.flatnonzero(errors > _POLISHED):
         try:
@@ -401,13 +452,19 @@ def _polished(bordered, factorization, lam, X, Y):
             continue
         count += 1
         derivative = 2.0 * lam[j] * pencil.M + pencil.D
-        x = factor.solve(derivative @ X[:, j])
-        # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
-        y = np.conj(factor.solve(np.conj(derivative.T.conj() @ Y[:, j]), transpose=True))
-        x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
-        value = _rayleigh(pencil, lam[j : j + 1], x[:, None], y[:, None])
-        if pencil.backward_errors(value, x[:, None])[0] < errors[j]:
-            lam[j], X[:, j], Y[:, j] = value[0], x, y
+        adjoint_derivative = derivative.T.conj()
+        x, y = X[:, j], Y[:, j]
+        for _ in range(_POLISH_STEPS):
+            x = factor.solve(derivative @ x)
+            # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
+            y = np.conj(factor.solve(np.conj(adjoint_derivative @ y), transpose=True))
+            x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
+            value = _rayleigh(pencil, lam[j : j + 1], x[:, None], y[:, None])
+            error = pencil.backward_errors(value, x[:, None])[0]
+            if error < errors[j]:
+                lam[j], X[:, j], Y[:, j], errors[j] = value[0], x, y, error
+            if errors[j] <= _POLISHED:
+                break
     return lam, X, Y, count
 
 
