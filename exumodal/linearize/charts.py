@@ -139,10 +139,11 @@ class NodeCharts:
         self.q0, self.v0 = np.asarray(coordinates, dtype=float), np.asarray(velocities, dtype=float)
         reference = np.array(mbs.systemData.GetODE2Coordinates(REFERENCE))
         self.rigid = []
-        additive, chart_labels = [], []
+        additive, chart_labels, node_types = [], [], []
         for node in range(mbs.systemData.NumberOfNodes()):
             ltg = np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int)
             node_type = mbs.GetNode(node)["nodeType"]
+            node_types.append(node_type)
             start = len(chart_labels)
             if node_type not in ROTATION_NODE_TYPES:
                 additive += [(index, start + k) for k, index in enumerate(ltg)]
@@ -156,7 +157,7 @@ class NodeCharts:
         self.additive_chart = np.array([c for _, c in additive], dtype=int).reshape(-1)
         self.labels = tuple(chart_labels)
         self.size = len(chart_labels)
-        self.length = _length_scale(mbs, reference + self.q0)
+        self.length = _length_scale(mbs, node_types)
         self.steps = np.full(self.size, _STEP * self.length)
         for node in self.rigid:
             self.steps[node.chart_rotation] = _STEP
@@ -214,13 +215,17 @@ class NodeCharts:
         return u_t, u_tt
 
 
-def _length_scale(mbs, positions):
-    """The model's size [m]: the largest distance of a node from the origin (1 if all are there)."""
-    size = 0.0
-    for node in range(mbs.systemData.NumberOfNodes()):
+def _length_scale(mbs, node_types):
+    """The model's size [m]: the largest distance of a node from the origin in the reference configuration (1 if all
+    are there); ``node_types``: each node's type."""
+    size, without_position = 0.0, set()
+    for node, node_type in enumerate(node_types):
+        if node_type in without_position:
+            continue
         try:
             position = mbs.GetNodeOutput(node, exu.OutputVariableType.Position, exu.ConfigurationType.Reference)
-        except Exception:  # nodes without a position (generic, data nodes) have no size
+        except Exception:  # nodes without a position (generic, data, 1-D nodes) have no size: neither has their type
+            without_position.add(node_type)
             continue
         size = max(size, float(np.linalg.norm(position)))
     return size if size > 0 else 1.0

@@ -54,11 +54,13 @@ _SEED = 20261213
 
 
 class _Item(NamedTuple):
-    """A vector-valued quantity of one item: its global rows (may repeat), the global coordinates it depends on, its value."""
+    """A vector-valued quantity of one object: its global rows (may repeat), the global coordinates it depends on, its
+    value, the object's number."""
 
     rows: np.ndarray
     columns: np.ndarray
     value: object  # callable () -> numpy.ndarray of len(rows), at the current state
+    number: int
 
 
 def _sparse(rows, columns, values, shape):
@@ -139,19 +141,22 @@ def item_derivatives(model, items, by, shape):
     return _sparse(rows, columns, values, shape)
 
 
-def _changing(model, items, by):
-    """The items whose value changes under one random change of the coordinates or velocities (bitwise)."""
+def _changing(model, items, *by):
+    """The items whose value changes under one random change of the coordinates or velocities (``by``: either or
+    both at once), bitwise."""
     if not items:
         return []
-    state = _State(model, by)
+    states = [_State(model, what) for what in by]
     before = [item.value() for item in items]
-    x0 = state.x0
     rng = np.random.default_rng(_SEED)
     try:
-        state.set(x0 + _PROBE * np.maximum(1.0, np.abs(x0)) * rng.uniform(-1.0, 1.0, len(x0)))
+        for state in states:
+            x0 = state.x0
+            state.set(x0 + _PROBE * np.maximum(1.0, np.abs(x0)) * rng.uniform(-1.0, 1.0, len(x0)))
         after = [item.value() for item in items]
     finally:
-        state.set(x0)
+        for state in states:
+            state.set(state.x0)
     return [item for item, a, b in zip(items, before, after) if not np.array_equal(a, b)]
 
 
@@ -170,23 +175,30 @@ class ObjectTable:
 
     def mass_matrix(self):
         """M(q), n x n, at the current state."""
-        return self.matrices(_ITEM.MassMatrix)
+        return self.assembled(self.local_matrices(_ITEM.MassMatrix))
 
-    def matrices(self, what, skip=frozenset()):
-        """The sum of every object's ``what`` matrix (n x n) where it offers one; objects in ``skip`` left out."""
+    def local_matrices(self, what):
+        """(object number, global coordinates, ``what`` matrix in them) of every object with coordinates that offers ``what``."""
+        return [(int(index), ltg, self.compute(index, what)()) for index, ltg, offers in self.objects if what in offers and len(ltg)]
+
+    def assembled(self, local_matrices):
+        """The sum of :meth:`local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
+        by_size = defaultdict(list)
+        for _, ltg, local in local_matrices:
+            by_size[len(ltg)].append((ltg, local))
         rows, columns, values = [], [], []
-        for index, ltg, offers in self.objects:
-            if what in offers and len(ltg) and int(index) not in skip:
-                local = self.compute(index, what)()
-                rows.append(np.repeat(ltg, len(ltg)))
-                columns.append(np.tile(ltg, len(ltg)))
-                values.append(local.ravel())
+        for size, group in by_size.items():
+            ltgs = np.array([ltg for ltg, _ in group], dtype=int)
+            shape = (len(group), size, size)
+            rows.append(np.broadcast_to(ltgs[:, :, None], shape).ravel())
+            columns.append(np.broadcast_to(ltgs[:, None, :], shape).ravel())
+            values.append(np.array([local for _, local in group], dtype=float).reshape(shape).ravel())
         return _sparse(rows, columns, values, (self.n, self.n))
 
     def items(self, what, keep=lambda number, ltg, offers: True):
         """:class:`_Item` of ``what`` of every object that offers it, has coordinates and that ``keep(number, ltg, offers)`` accepts."""
         return [
-            _Item(ltg, np.unique(ltg), self.compute(index, what))
+            _Item(ltg, ltg if len(set(ltg.tolist())) == len(ltg) else np.unique(ltg), self.compute(index, what), int(index))
             for index, ltg, offers in self.objects
             if what in offers and len(ltg) and keep(int(index), ltg, offers)
         ]
@@ -197,12 +209,16 @@ class ObjectTable:
             return _point_mass(self.mbs, int(index))
         return lambda: np.asarray(self.mbs.ComputeItem(index, what), dtype=float)
 
-    def lhs_items(self, without=None, skip=frozenset(), rows=None):
-        """ODE2LHS items of the objects that do not offer ``without``, are not in ``skip`` and act on any of ``rows``."""
+    def lhs_items(self, without=(), rows=None):
+        """ODE2LHS items of the objects that lack any of the item types ``without`` and act on any of ``rows``."""
         return self.items(
             _ITEM.ODE2LHS,
-            lambda number, ltg, offers: without not in offers and number not in skip and (rows is None or np.isin(ltg, rows).any()),
+            lambda number, ltg, offers: (not without or not offers.issuperset(without)) and (rows is None or np.isin(ltg, rows).any()),
         )
+
+    def offers(self, number):
+        """What ``mbs.ComputeItem`` offers for object ``number``."""
+        return self.objects[number][2]
 
 
 #: objects whose MassMatrix ``mbs.ComputeItem`` does not give in exudyn 1.13.6 ("MatrixContainer::GetInternalDenseMatrix
@@ -301,15 +317,17 @@ class SparseAssembly:
     def stiffness_and_damping(self):
         """K = -df/dq, D = -df/dq' (objects, controllers, loads) of the closed loop and its open-loop parts (:class:`Jacobians`)."""
         shape = (self.n, self.n)
-        K = self.table.matrices(_ITEM.JacobianODE2)
-        D = self.table.matrices(_ITEM.JacobianODE2_t)
-        only_controllers = frozenset(int(index) for index, _, _ in self.table.objects) - self.controllers
-        K_controllers = self.table.matrices(_ITEM.JacobianODE2, only_controllers)
-        D_controllers = self.table.matrices(_ITEM.JacobianODE2_t, only_controllers)
-        # objects without analytic Jacobians: their LHS differentiated here (Exudyn's own system Jacobian does that)
+        (K, K_controllers), (D, D_controllers) = (
+            (self.table.assembled(local), self.table.assembled([entry for entry in local if entry[0] in self.controllers]))
+            for local in (self.table.local_matrices(what) for what in (_ITEM.JacobianODE2, _ITEM.JacobianODE2_t))
+        )
+        # objects without analytic Jacobians: their LHS differentiated here (Exudyn's own system Jacobian does that);
+        # one probe of coordinates and velocities together first drops the constant ones (a point mass's zero LHS)
+        pairs = ((_ITEM.JacobianODE2, "coordinates"), (_ITEM.JacobianODE2_t, "velocities"))
+        lacking = _changing(self.model, self.table.lhs_items(without=[jacobian for jacobian, _ in pairs]), "coordinates", "velocities")
         K_lhs, D_lhs = (
-            item_derivatives(self.model, _changing(self.model, self.table.lhs_items(without=jacobian), by), by, shape)
-            for jacobian, by in ((_ITEM.JacobianODE2, "coordinates"), (_ITEM.JacobianODE2_t, "velocities"))
+            item_derivatives(self.model, _changing(self.model, [item for item in lacking if jacobian not in self.table.offers(item.number)], by), by, shape)
+            for jacobian, by in pairs
         )
         user = [load for load in self._loads if load.user_function]
         with without_load_user_functions(self.mbs, [load.number for load in user]):
@@ -330,7 +348,7 @@ class SparseAssembly:
         """d(M(q) a)/dq with the accelerations a fixed, for the objects whose mass matrix changes with q."""
         a = np.asarray(accelerations, dtype=float)
         items = self.table.items(_ITEM.MassMatrix)
-        moving = [_Item(item.rows, item.columns, (lambda item=item: item.value() @ a[item.rows])) for item in _changing(self.model, items, "coordinates")]
+        moving = [item._replace(value=lambda item=item: item.value() @ a[item.rows]) for item in _changing(self.model, items, "coordinates")]
         return item_derivatives(self.model, moving, "coordinates", (self.n, self.n))
 
     # --- loads ------------------------------------------------------------------------------------------
