@@ -348,6 +348,23 @@ def test_far_modes_keep_their_own_eigenvalues(mbs):
     assert np.all(np.abs(fine.eigenvalues - coarse.eigenvalues) <= fine.error_bounds + coarse.error_bounds)
 
 
+def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs):
+    """The flexible arm with 2000 elements (12 003 coordinates, P(0)'s condition near 1e14): two of the Arnoldi
+    estimates are zero within their error bounds. 15 modes lie below them: they are returned, the band ends below the
+    two (it says so) and holds only modes, and the lowest eight are those of a coarse mesh (40 elements, the dense
+    solver) within both results' error bounds."""
+    parameters = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "flexible_arm.py"))["PARAMETERS"]
+    flexible_arm.build(mbs, n_elements=2000, **parameters)
+    fine = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=15)
+    assert "it ends below 2 estimate(s) zero within their error bounds" in fine.band.check
+    assert np.all(np.abs(fine.eigenvalues) < fine.band.radius) and "rigid" not in fine.kinds
+    container = exu.SystemContainer()
+    coarse_model = container.AddSystem()
+    flexible_arm.build(coarse_model, n_elements=40, **parameters)
+    coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=8)
+    assert np.all(np.abs(fine.eigenvalues[:8] - coarse.eigenvalues) <= fine.error_bounds[:8] + coarse.error_bounds)
+
+
 def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):
     """A beam 1e9 times stiffer in shear and tension than in bending (P(0)'s condition near 1e14) with its PD
     controller sensing the tip's rotation (non-collocated: a non-symmetric pencil, whose left vectors come from the
@@ -370,6 +387,6 @@ def test_estimates_of_a_symmetric_pencil_too_ill_conditioned_to_tell_from_zero_a
     lin = exumodal.linearize(mbs)
     dense = exumodal.solve_modes(lin.to_dense(), n_modes=2)
     assert dense.kinds == ("rigid", "rigid")  # the independent verdict: zero within the dense error bounds
-    pattern = r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\): rigid-body modes, or estimates too ill-conditioned"
+    pattern = r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\), .* fewer than 20 modes below them: rigid-body modes, or estimates too ill-conditioned"
     with pytest.raises(exumodal.ModelError, match=pattern):
         exumodal.solve_modes(lin, n_modes=20)

@@ -21,7 +21,7 @@ from ..participation import controller_participation
 from ..results import ModalResult
 from .dense import constraint_basis, dense_eigenpairs
 from .pencil import classified, normalized, orthogonalize_repeated
-from .sparse import RIGID_ADVICE, SMALL, arnoldi_eigenpairs
+from .sparse import RIGID_ADVICE, SMALL, arnoldi_eigenpairs, constraint_residuals
 
 # a mode with a larger backward error is reported with an AccuracyWarning
 _RELIABLE = 1e-8
@@ -145,24 +145,36 @@ def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto
 
 
 def _solve(lin, n_modes, sigma, which, solver, factorization):
-    band, far, residuals = None, None, None
+    band, far = None, None
     if solver == "dense" or lin.size < SMALL:
         pencil, to_coordinates, (eigenvalues, right, left) = dense_eigenpairs(lin.to_dense())
     elif solver == "arnoldi":
-        pencil, to_coordinates, eigenvalues, right, left, far, band, info = arnoldi_eigenpairs(lin.to_sparse(), n_modes, sigma, which, factorization)
-        residuals = info["constraint_residuals"]
+        pencil, to_coordinates, eigenvalues, right, left, far, band = arnoldi_eigenpairs(lin.to_sparse(), n_modes, sigma, which, factorization)
     else:
         from .slepc import slepc_eigenpairs
 
-        pencil, to_coordinates, eigenvalues, right, left, far, band, residuals = slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
-    eigenvalues, shapes, left, kinds, bounds, conditions, far = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
-    rigid = np.asarray(kinds) == "rigid"
-    if band is not None and rigid.any():
-        raise ModelError(
-            f"solve_modes: {np.count_nonzero(rigid)} eigenvalue(s) found are zero within their error bounds (up to "
-            f"{bounds[rigid].max():.1e} 1/s; condition numbers up to {conditions[rigid].max():.0e}): rigid-body modes, or "
-            "estimates too ill-conditioned to tell from zero (a stiff element on a fine mesh: ask for a shift sigma near the "
-            f"modes you need); {RIGID_ADVICE}"
+        pencil, to_coordinates, eigenvalues, right, left, far, band = slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
+    eigenvalues, shapes, left, kinds, bounds, conditions, far, estimates = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
+    unresolved = np.asarray(kinds) == "rigid"
+    if band is not None and unresolved.any():
+        # zero within its bound: a rigid-body mode or an estimate too ill-conditioned to place; the band ends below it
+        radius = min(band.radius, float(np.abs(estimates[unresolved] - band.center).min()))
+        inside = ~unresolved & (np.abs(estimates - band.center) < radius)
+        edge = radius - (abs(band.center) if which == "smallest" else 0.0)
+        if np.count_nonzero(inside & (_distance(eigenvalues, sigma, which) < edge)) < (n_modes or 0):
+            raise ModelError(
+                f"solve_modes: {np.count_nonzero(unresolved)} eigenvalue(s) found are zero within their error bounds (up to "
+                f"{bounds[unresolved].max():.1e} 1/s; condition numbers up to {conditions[unresolved].max():.0e}), the nearest "
+                f"|lambda - sigma| = {radius:.6g} 1/s, fewer than {n_modes} modes below them: rigid-body modes, or estimates "
+                "too ill-conditioned to tell from zero (a stiff element on a fine mesh: ask for fewer modes or a shift sigma "
+                f"near the modes you need); {RIGID_ADVICE}"
+            )
+        eigenvalues, shapes, left, kinds = eigenvalues[inside], shapes[:, inside], left[:, inside], kinds[inside]
+        bounds, conditions = bounds[inside], conditions[inside]
+        band = band._replace(
+            radius=radius,
+            count=int(np.where(eigenvalues.imag > 0, 2, 1).sum()),
+            check=f"{band.check}; it ends below {np.count_nonzero(unresolved)} estimate(s) zero within their error bounds",
         )
     key = _distance(eigenvalues, sigma, which)
     order = np.lexsort((eigenvalues.real, key))
@@ -186,7 +198,8 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
     errors = pencil.backward_errors(eigenvalues, shapes)
     right, left = to_coordinates @ shapes, to_coordinates @ left  # in the linearization's coordinates
     shapes = normalized(lin.to_model @ right)
-    _warn_unreliable(errors, None if residuals is None else residuals[order])
+    # the sparse solvers' constraints are bordered, not eliminated: each mode's G x is checked
+    _warn_unreliable(errors, None if band is None else constraint_residuals(lin.constraint_jacobian, right))
     with np.errstate(divide="ignore", invalid="ignore"):
         relative_conditions = np.where(eigenvalues != 0, conditions / np.abs(eigenvalues), np.inf)
     return ModalResult(

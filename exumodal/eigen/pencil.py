@@ -148,7 +148,8 @@ def classified(pencil, eigenvalues, right, left, uncertainty, far=None):
     value, real when its imaginary part is, and growing only when its real
     part exceeds it. Returns one entry per reported mode (one per conjugate
     pair, every real eigenvalue): eigenvalues, right and left eigenvectors,
-    kinds, bounds, conditions; ``far`` as in :func:`_error_bounds`, also kept per mode.
+    kinds, bounds, conditions; ``far`` as in :func:`_error_bounds`, also kept per mode; the computed eigenvalues
+    before zeros and real ones were set.
     """
     conditions = pencil.absolute_conditions(eigenvalues, right, left)
     errors = pencil.backward_errors(eigenvalues, right)
@@ -163,4 +164,4 @@ def classified(pencil, eigenvalues, right, left, uncertainty, far=None):
         zero, "rigid", np.where(values.real > bounds, "unstable", np.where(real, "overdamped", "oscillatory"))
     )
     far = np.full(len(values), np.inf) if far is None else far
-    return values[keep], right[:, keep], left[:, keep], kinds[keep], bounds[keep], conditions[keep], far[keep]
+    return values[keep], right[:, keep], left[:, keep], kinds[keep], bounds[keep], conditions[keep], far[keep], eigenvalues[keep]

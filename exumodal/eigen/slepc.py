@@ -32,7 +32,7 @@ import scipy.sparse
 
 from ..errors import ModelError, ParameterError
 from ..results import Band
-from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _constraint_residuals, _modes_inside, _refined, partners
+from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _modes_inside, _refined, partners
 
 #: how to get slepc4py; named in the error when it cannot be imported
 INSTALL = (
@@ -192,8 +192,6 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
     -------
     pencil, selection, eigenvalues, right, left, far, band
         As :func:`exumodal.eigen.sparse.arnoldi_eigenpairs` returns them, the same on every MPI process.
-    constraint_residuals : numpy.ndarray
-        ||G x|| / (||G|| ||x||) per eigenvector.
 
     Raises
     ------
@@ -274,4 +272,4 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
         ),
     )
     selection = scipy.sparse.eye_array(lin.size, bordered.size, format="csr")
-    return pencil, selection, values, right, left, far, band, _constraint_residuals(bordered, right)
+    return pencil, selection, values, right, left, far, band

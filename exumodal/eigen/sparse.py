@@ -73,8 +73,8 @@ _SYMMETRIC = 1e-12
 _REFINEMENTS = 2
 # a mode whose backward error stays above this after refinement gets inverse iteration with its own LU of P(lambda)
 _POLISHED = 1e-14
-# at most this many steps of inverse iteration with a mode's own LU
-_POLISH_STEPS = 4
+# at most this many steps of inverse iteration with each of at most this many LUs of a mode's own
+_POLISH_STEPS, _POLISH_FACTORIZATIONS = 4, 2
 
 
 class BorderedPencil:
@@ -112,13 +112,11 @@ class ShiftInvert:
         self.sigma, self.gamma, self.factor, self.transpose = sigma, gamma, factor, transpose
         self.N = bordered.size
         self.dtype = np.result_type(factor.dtype, np.asarray(sigma).dtype)
-        self.applications = 0
 
     def __call__(self, z):
         z = np.asarray(z).reshape(-1)
         u, w = z[: self.N], self.gamma * z[self.N :]
         x = -self.factor.solve(self.M @ w + self.D_shifted @ u, transpose=self.transpose)
-        self.applications += 1
         return np.concatenate([x, (u + self.sigma * x) / self.gamma])
 
     def operator(self, dtype=None):
@@ -310,8 +308,6 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     far : numpy.ndarray
         Per eigenvalue a lower bound of its distance to the eigenvalues not computed.
     band : Band
-    info : dict
-        The shift, the factorization used and its fill, operator applications.
     """
     bordered = BorderedPencil(lin)
     _check_columns(bordered, lin.labels)
@@ -355,7 +351,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     if symmetric:  # y^H P(lambda) = 0 <=> P(conj lambda) y = 0 <=> y = conj(x)
         left = right.conj()
     eigenvalues, right, left, errors = _refined(bordered, factor, eigenvalues.astype(complex), right, left, symmetric)
-    eigenvalues, right, left, polished = _polished(bordered, factorization, eigenvalues, right, left, errors)
+    eigenvalues, right, left = _polished(bordered, factorization, eigenvalues, right, left, errors)
     far = radius - np.abs(eigenvalues - sigma)
 
     band = Band(
@@ -369,16 +365,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
         ),
     )
     selection = scipy.sparse.eye_array(lin.size, bordered.size, format="csr")
-    info = dict(
-        sigma=sigma,
-        factorization=factor.name,
-        ordering=factor.ordering,
-        fill=factor.fill,
-        applications=right_T.applications + left_T.applications,
-        polished=polished,
-        constraint_residuals=_constraint_residuals(bordered, right),
-    )
-    return bordered.pencil, selection, eigenvalues, right, left, far, band, info
+    return bordered.pencil, selection, eigenvalues, right, left, far, band
 
 
 def _rayleigh(pencil, lam, X, Y):
@@ -441,40 +428,40 @@ def _refined(bordered, factor, lam, X, Y, symmetric=False):
 def _polished(bordered, factorization, lam, X, Y, errors):
     """Modes whose backward error is above :data:`_POLISHED` after refinement: inverse iteration with their own LU of
     P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with P(sigma)'s condition),
-    up to :data:`_POLISH_STEPS` steps, each kept where it lowers the backward error. Returns the improved eigenpairs
-    and the number of extra factorizations."""
+    up to :data:`_POLISH_STEPS` steps per LU, each kept where it lowers the backward error; a mode still above gets
+    a new LU at its improved eigenvalue, up to :data:`_POLISH_FACTORIZATIONS` in all."""
     pencil = bordered.pencil
-    count = 0
     for j in np.flatnonzero(errors > _POLISHED):
-        try:
-            factor = factorize(bordered.at(lam[j]), "superlu" if np.iscomplexobj(lam) else factorization, bordered.bordered)
-        except ModelError:  # lambda_j is exactly an eigenvalue: nothing to improve
-            continue
-        count += 1
-        derivative = 2.0 * lam[j] * pencil.M + pencil.D
-        adjoint_derivative = derivative.T.conj()
-        x, y = X[:, j], Y[:, j]
-        for _ in range(_POLISH_STEPS):
-            x = factor.solve(derivative @ x)
-            # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
-            y = np.conj(factor.solve(np.conj(adjoint_derivative @ y), transpose=True))
-            x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
-            value = _rayleigh(pencil, lam[j : j + 1], x[:, None], y[:, None])
-            error = pencil.backward_errors(value, x[:, None])[0]
-            if error < errors[j]:
-                lam[j], X[:, j], Y[:, j], errors[j] = value[0], x, y, error
+        for _ in range(_POLISH_FACTORIZATIONS):
+            try:
+                factor = factorize(bordered.at(lam[j]), "superlu" if np.iscomplexobj(lam) else factorization, bordered.bordered)
+            except ModelError:  # lambda_j is exactly an eigenvalue: nothing to improve
+                break
+            derivative = 2.0 * lam[j] * pencil.M + pencil.D
+            adjoint_derivative = derivative.T.conj()
+            x, y = X[:, j], Y[:, j]
+            for _ in range(_POLISH_STEPS):
+                x = factor.solve(derivative @ x)
+                # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
+                y = np.conj(factor.solve(np.conj(adjoint_derivative @ y), transpose=True))
+                x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
+                value = _rayleigh(pencil, lam[j : j + 1], x[:, None], y[:, None])
+                error = pencil.backward_errors(value, x[:, None])[0]
+                if error < errors[j]:
+                    lam[j], X[:, j], Y[:, j], errors[j] = value[0], x, y, error
+                if errors[j] <= _POLISHED:
+                    break
             if errors[j] <= _POLISHED:
                 break
-    return lam, X, Y, count
+    return lam, X, Y
 
 
-def _constraint_residuals(bordered, right):
-    """||G x|| / (||G|| ||x||) per eigenvector: how far each mode is from satisfying the constraints."""
-    if not bordered.bordered:
-        return np.zeros(right.shape[1])
-    x = right[: bordered.n]
-    scale = norm_2(bordered.G) * np.linalg.norm(x, axis=0)
-    residual = np.linalg.norm(bordered.G @ x, axis=0)
+def constraint_residuals(G, x):
+    """||G x|| / (||G|| ||x||) per column of x: how far each mode is from satisfying the constraints G x = 0."""
+    if not G.shape[0]:
+        return np.zeros(x.shape[1])
+    scale = norm_2(G) * np.linalg.norm(x, axis=0)
+    residual = np.linalg.norm(G @ x, axis=0)
     return np.divide(residual, scale, out=np.zeros_like(residual), where=scale > 0)
 
 
