@@ -5,12 +5,13 @@ mode at 0 Hz) carrying a flexible link. The PD torque on the hub acts like a
 rotational spring kp and damper kd at the root: the rigid-body mode becomes a
 damped swing of the whole arm, and the bending modes shift and get damped.
 
-``python examples/flexible_arm.py --elements 1500`` meshes the link finely
-(9003 coordinates): exumodal then linearizes sparse and finds the lowest
+``python examples/flexible_arm.py --elements 2000`` meshes the link finely
+(12 003 coordinates): exumodal then linearizes sparse and finds the lowest
 modes by shift-invert Arnoldi (the classical table needs the free hub's rigid
-mode, which only the dense solver finds, and is left out). At 2000 elements
-the beam's stiff shear term makes P(0)'s condition about 1e14 and the sparse
-solver refuses the modes it cannot confirm.
+mode, which only the dense solver finds, and is left out). The beam's stiff
+shear term makes P(0)'s condition about 1e14 there: the six lowest modes come
+with error bounds of a few 1/s, and ``--modes 20`` is refused, because
+Arnoldi's estimates above the fifteenth mode cannot be told from zero.
 """
 
 import argparse

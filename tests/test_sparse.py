@@ -390,3 +390,24 @@ def test_estimates_of_a_symmetric_pencil_too_ill_conditioned_to_tell_from_zero_a
     pattern = r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\), .* fewer than 20 modes below them: rigid-body modes, or estimates too ill-conditioned"
     with pytest.raises(exumodal.ModelError, match=pattern):
         exumodal.solve_modes(lin, n_modes=20)
+
+
+def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
+    """Undamped diagonal M = I, K = diag(1, 4, 9, ...): eigenvalues +-i j. A poor estimate 2.3i (its vector mostly
+    the mode at 2i) polishes by inverse iteration to 2i, the eigenvalue of the mode beside it: that is a copy, not a
+    mode found, and it keeps its estimate and its large backward error (which then ends the band below it)."""
+    from types import SimpleNamespace
+
+    from exumodal.eigen.pencil import Pencil
+    from exumodal.eigen.sparse import _polished
+
+    n = 30
+    M, D, K = scipy.sparse.eye_array(n, format="csr"), scipy.sparse.csr_array((n, n)), scipy.sparse.diags_array(np.arange(1.0, n + 1) ** 2, format="csr")
+    bordered = SimpleNamespace(pencil=Pencil(M, D, K), at=lambda s: s**2 * M + s * D + K, bordered=False)
+    lam = np.array([1.0j, 2.0j, 2.3j])
+    X = np.zeros((n, 3), dtype=complex)
+    X[0, 0], X[1, 1], X[1, 2], X[2, 2] = 1.0, 1.0, 1.0, 0.3
+    errors = bordered.pencil.backward_errors(lam, X)
+    assert errors[:2].max() < 1e-15 < 1e-3 < errors[2]
+    polished, _, _ = _polished(bordered, "superlu", lam.copy(), X.copy(), X.conj(), errors)
+    assert_allclose(polished, lam, rtol=0, atol=1e-15)

@@ -61,6 +61,9 @@ _TOLERANCE = 1e-13
 _RESTARTS = 1000
 # the deflated check run converges its eigenvalues to this (relative): enough to tell inside the band from outside
 _CHECK_TOLERANCE = 1e-8
+# and with this many Arnoldi vectors (22 took 303 operator applications on a cube of 8000 masses, whose repeated
+# eigenvalues cluster beyond the band; 40 took 193)
+_CHECK_SUBSPACE = 40
 # |Im lambda| below this (relative) counts as a real eigenvalue while counting the modes found
 _REAL = 1e-8
 # a right and a left eigenvalue of the same mode agree to this (relative) before they are refined together
@@ -75,6 +78,8 @@ _REFINEMENTS = 2
 _POLISHED = 1e-14
 # at most this many steps of inverse iteration with each of at most this many LUs of a mode's own
 _POLISH_STEPS, _POLISH_FACTORIZATIONS = 4, 2
+# a polished eigenvalue this close (relative) to another mode's is its copy
+_COPY = 1e-8
 
 
 class BorderedPencil:
@@ -124,8 +129,9 @@ class ShiftInvert:
         return scipy.sparse.linalg.LinearOperator((size, size), matvec=self, dtype=dtype or self.dtype)
 
 
-def _eigs(operator, k, rng, tol=None):
-    """The k eigenvalues of largest magnitude of an operator with their eigenvectors (ARPACK, to ``tol``).
+def _eigs(operator, k, rng, tol=None, subspace=0):
+    """The k eigenvalues of largest magnitude of an operator with their eigenvectors (ARPACK, to ``tol``, with at
+    least ``subspace`` Arnoldi vectors).
 
     Where ARPACK stops before all k converged, the converged ones.
     """
@@ -134,7 +140,7 @@ def _eigs(operator, k, rng, tol=None):
     v0 = rng.standard_normal(size)
     if np.issubdtype(operator.dtype, np.complexfloating):
         v0 = v0 + 1j * rng.standard_normal(size)
-    ncv = min(size, max(2 * k + 1, k + 20))
+    ncv = min(size, max(2 * k + 1, k + 20, subspace))
     try:
         return scipy.sparse.linalg.eigs(operator, k=k, which="LM", ncv=ncv, tol=_TOLERANCE if tol is None else tol, v0=v0, maxiter=_RESTARTS)
     except scipy.sparse.linalg.ArpackNoConvergence as stopped:
@@ -184,7 +190,7 @@ def _complete(T, values, vectors, rng):
             return t - Q @ (Q_H @ t)
 
         operator = scipy.sparse.linalg.LinearOperator((size, size), matvec=deflated, dtype=T.dtype)
-        extra_values, extra_vectors = _eigs(operator, min(2, room), rng, tol=_CHECK_TOLERANCE)
+        extra_values, extra_vectors = _eigs(operator, min(2, room), rng, tol=_CHECK_TOLERANCE, subspace=_CHECK_SUBSPACE)
         outside = float(np.abs(extra_values).max()) if len(extra_values) else None
         inside = np.abs(extra_values) >= (1.0 - _EDGE) * np.abs(values).min()
         if not inside.any():
@@ -381,6 +387,13 @@ def _rayleigh(pencil, lam, X, Y):
     return refined
 
 
+def _reach(lam):
+    """Half of each eigenvalue's distance to the nearest other: how far an improvement may move it (not onto another)."""
+    others = np.abs(lam[:, None] - lam[None, :])
+    np.fill_diagonal(others, np.inf)
+    return 0.5 * others.min(axis=1, initial=np.inf)
+
+
 def _refined(bordered, factor, lam, X, Y, symmetric=False):
     """Eigenvalues and right and left eigenvectors improved by residual inverse iteration with P(sigma)'s LU.
 
@@ -398,10 +411,7 @@ def _refined(bordered, factor, lam, X, Y, symmetric=False):
     # P(sigma)^H y = b  <=>  P(sigma)^T conj(y) = conj(b)
     solve_adjoint = lambda B: np.conj(factor.solve(np.conj(B), transpose=True))  # noqa: E731
     X, Y = X.astype(complex), Y.astype(complex)
-    start = lam.copy()
-    others = np.abs(start[:, None] - start[None, :])
-    np.fill_diagonal(others, np.inf)
-    reach = 0.5 * others.min(axis=1, initial=np.inf)
+    start, reach = lam.copy(), _reach(lam)
     errors = pencil.backward_errors(lam, X)
 
     def take(todo, lam_new, X_new, Y_new):
@@ -429,9 +439,13 @@ def _polished(bordered, factorization, lam, X, Y, errors):
     """Modes whose backward error is above :data:`_POLISHED` after refinement: inverse iteration with their own LU of
     P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with P(sigma)'s condition),
     up to :data:`_POLISH_STEPS` steps per LU, each kept where it lowers the backward error; a mode still above gets
-    a new LU at its improved eigenvalue, up to :data:`_POLISH_FACTORIZATIONS` in all."""
+    a new LU at its improved eigenvalue, up to :data:`_POLISH_FACTORIZATIONS` in all. A mode that moved beyond
+    :func:`_reach` of its estimate onto another mode's eigenvalue (a poor estimate drawn to a neighbour) is a copy,
+    not an eigenvalue found: it keeps its estimate, and its backward error says so."""
     pencil = bordered.pencil
+    start, reach, before = lam.copy(), _reach(lam), {}
     for j in np.flatnonzero(errors > _POLISHED):
+        before[j] = (lam[j], X[:, j].copy(), Y[:, j].copy(), errors[j])
         for _ in range(_POLISH_FACTORIZATIONS):
             try:
                 factor = factorize(bordered.at(lam[j]), "superlu" if np.iscomplexobj(lam) else factorization, bordered.bordered)
@@ -453,6 +467,10 @@ def _polished(bordered, factorization, lam, X, Y, errors):
                     break
             if errors[j] <= _POLISHED:
                 break
+    for j in sorted(before, key=lambda j: -abs(lam[j] - start[j])):  # of two copies the one that moved less stays
+        copy = np.abs(np.delete(lam, j) - lam[j]) <= _COPY * abs(lam[j])
+        if abs(lam[j] - start[j]) >= reach[j] and copy.any():
+            lam[j], X[:, j], Y[:, j], errors[j] = before[j]
     return lam, X, Y
 
 
