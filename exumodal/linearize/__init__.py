@@ -185,10 +185,10 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     assemble(mbs)
     use_sparse = _sparse_route(mbs, sparse, independent)
     coordinates, velocities, time, first_order = requested_state(mbs, at, static_settings, use_sparse)
-    with initial_first_order(mbs, first_order):
-        state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse)
-    labels = coordinate_labels(mbs)
     charts = NodeCharts(mbs, coordinates, velocities)
+    with initial_first_order(mbs, first_order):
+        state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse, charts=charts)
+    labels = coordinate_labels(mbs)
     residuals = equilibrium_residuals(state, charts.length)
     equilibrium = is_equilibrium(residuals)
     if use_sparse and state.curved_constraints and not equilibrium:
@@ -198,7 +198,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
                 "nonlinear constraints is linearized in independent coordinates, a dense route: linearize at an "
                 "equilibrium (at='static') or with sparse=False"
             )
-        state = evaluate(mbs, coordinates, velocities, time, include_controllers)
+        state = evaluate(mbs, coordinates, velocities, time, include_controllers, charts=charts)
     common = dict(
         coordinates=coordinates,
         velocities=velocities,

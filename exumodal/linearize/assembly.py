@@ -371,11 +371,11 @@ def controller_state_mask(mbs, labels):
 def constraint_objects(mbs, offers=None):
     """The objects with reaction forces (constraints); refuses velocity-level (non-holonomic) ones.
 
-    ``offers``: per object, what ``mbs.ComputeItem`` offers for it, where known already.
+    ``offers``: per object, what ``mbs.ComputeItem`` offers for it (the item types' integer values), where known already.
     """
-    reaction = exu.ComputeItemType.ReactionForces
+    reaction = int(exu.ComputeItemType.ReactionForces)
     if offers is None:
-        offers = [mbs.ComputeItem(exu.ObjectIndex(i)) for i in range(mbs.systemData.NumberOfObjects())]
+        offers = [frozenset(map(int, mbs.ComputeItem(exu.ObjectIndex(i)))) for i in range(mbs.systemData.NumberOfObjects())]
     constraints = [i for i, offered in enumerate(offers) if reaction in offered]
     for item in constraints:
         if mbs.GetObject(item).get("velocityLevel", False):

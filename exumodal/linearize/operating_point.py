@@ -274,7 +274,7 @@ def _warn_unseen(mbs, loads, unseen, stacklevel):
         )
 
 
-def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check_loads=True, sparse=False):
+def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check_loads=True, sparse=False, charts=None):
     """The system's matrices, forces and consistent accelerations at one state (see :class:`State`).
 
     ``include_controllers=False`` leaves out exumodal's controllers and the
@@ -282,10 +282,12 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     accelerations are those of the whole system either way. ``check_loads``:
     warn (:class:`ClosedLoopWarning`) where a load user function's state
     dependence is not in Exudyn's Jacobian. ``sparse``: assemble sparse
-    matrices from Exudyn's per-item quantities (:mod:`.sparse`).
+    matrices from Exudyn's per-item quantities (:mod:`.sparse`). ``charts``:
+    the :class:`NodeCharts` of this state, where the caller has them.
     """
+    charts = NodeCharts(mbs, coordinates, velocities) if charts is None else charts
     if sparse:
-        return _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads)
+        return _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads, charts)
     with ExudynModel(mbs) as model:
         model.set_state(coordinates, velocities, time)
         massless = massless_coordinates(model.mass_matrix()).any()
@@ -308,7 +310,6 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
     if not include_controllers:
         K_controllers, D_controllers = controller_matrices(mbs)
         K, D = K - K_controllers, D - D_controllers
-    charts = NodeCharts(mbs, coordinates, velocities)
     with ExudynModel(mbs) as model:
         model.set_state(coordinates, velocities, time)
         M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
@@ -350,7 +351,7 @@ def with_first_order(M, D, K, G, first):
     )
 
 
-def _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads):
+def _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads, charts):
     """:func:`evaluate` with sparse matrices from Exudyn's per-item quantities (:class:`.sparse.SparseAssembly`).
 
     A load user function is differentiated by the coordinates and velocities
@@ -366,7 +367,6 @@ def _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, ch
     if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
         with initial_state(mbs, coordinates, velocities):
             accelerations, multipliers = _exudyn_accelerations(mbs, time, sparse=True)
-    charts = NodeCharts(mbs, coordinates, velocities)
     saturation = saturation_loads(mbs)
     with ExudynModel(mbs, sparse=True) as model:
         model.set_state(coordinates, velocities, time)
