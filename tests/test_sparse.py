@@ -411,3 +411,20 @@ def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
     assert errors[:2].max() < 1e-15 < 1e-3 < errors[2]
     polished, _, _ = _polished(bordered, "superlu", lam.copy(), X.copy(), X.conj(), errors)
     assert_allclose(polished, lam, rtol=0, atol=1e-15)
+
+
+def test_modes_near_a_shift_of_a_free_plate_end_the_band_below_its_rigid_modes(mbs):
+    """Exudyn's free ANCF thin plate (tests/exudyn_models.py, 4 x 4 elements), the 4 modes nearest 50 Hz: Arnoldi
+    also finds the rigid-body modes, which are zero within their error bounds and end the band at |0 - sigma|. The
+    modes are the dense solver's four nearest, and the band counts the eigenvalues of the dense solve in its disk."""
+    exudyn_models.ancf_thin_plate(mbs, n_elements=4)
+    lin = exumodal.linearize(mbs, sparse=True)
+    sigma = 2j * math.pi * 50.0
+    near = exumodal.solve_modes(lin, n_modes=4, sigma=sigma, which="nearest")
+    dense = exumodal.solve_modes(lin.to_dense())
+    assert "rigid" in dense.kinds and "rigid" not in near.kinds
+    assert "estimate(s) zero within their error bounds" in near.band.check and near.band.radius == pytest.approx(abs(sigma), rel=1e-3)
+    distance = np.abs(dense.eigenvalues - sigma)  # the dense modes have Im >= 0, nearer sigma than their conjugates
+    assert_allclose(np.sort(np.abs(near.eigenvalues)), np.sort(np.abs(dense.eigenvalues[np.argsort(distance)[:4]])), rtol=1e-9)
+    every = np.concatenate([dense.eigenvalues, dense.eigenvalues[dense.eigenvalues.imag != 0].conj()])
+    assert near.band.count == np.count_nonzero(np.abs(every - sigma) < near.band.radius)

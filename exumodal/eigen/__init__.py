@@ -171,9 +171,11 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
             )
         eigenvalues, shapes, left, kinds = eigenvalues[inside], shapes[:, inside], left[:, inside], kinds[inside]
         bounds, conditions = bounds[inside], conditions[inside]
+        # the eigenvalues in the disk, each of a pair whose other lies there too (about a complex shift it need not)
+        in_disk = lambda values: np.abs(values - band.center) < radius  # noqa: E731
         band = band._replace(
             radius=radius,
-            count=int(np.where(eigenvalues.imag > 0, 2, 1).sum()),
+            count=int(np.count_nonzero(in_disk(eigenvalues)) + np.count_nonzero((eigenvalues.imag != 0) & in_disk(eigenvalues.conj()))),
             check=f"{band.check}; it ends below {np.count_nonzero(unresolved)} estimate(s) zero within their error bounds",
         )
     key = _distance(eigenvalues, sigma, which)
