@@ -63,6 +63,12 @@ def _distance(eigenvalues, sigma, which):
     return np.minimum(np.abs(eigenvalues - sigma), np.abs(eigenvalues.conj() - sigma))
 
 
+def _verified(center, radius, eigenvalues, sigma, which):
+    """Which modes lie where a band about ``center`` of ``radius`` verified every eigenvalue, in the order of ``which``:
+    |lambda| < radius - |center| for "smallest", within the disk for "nearest"."""
+    return _distance(eigenvalues, sigma, which) < radius - (abs(center) if which == "smallest" else 0.0)
+
+
 def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto", factorization="superlu", threads=1):
     """Solve the damped eigenproblem (lambda^2 M + lambda D + K) phi = 0 of a linearized system.
 
@@ -160,8 +166,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
         # zero within its bound: a rigid-body mode or an estimate too ill-conditioned to place; the band ends below it
         radius = min(band.radius, float(np.abs(estimates[unresolved] - band.center).min()))
         inside = ~unresolved & (np.abs(estimates - band.center) < radius)
-        edge = radius - (abs(band.center) if which == "smallest" else 0.0)
-        if np.count_nonzero(inside & (_distance(eigenvalues, sigma, which) < edge)) < (n_modes or 0):
+        if np.count_nonzero(inside & _verified(band.center, radius, eigenvalues, sigma, which)) < (n_modes or 0):
             raise ModelError(
                 f"solve_modes: {np.count_nonzero(unresolved)} eigenvalue(s) found are zero within their error bounds (up to "
                 f"{bounds[unresolved].max():.1e} 1/s; condition numbers up to {conditions[unresolved].max():.0e}), the nearest "
@@ -185,8 +190,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
             raise ParameterError(f"solve_modes: n_modes={n_modes} exceeds the {len(eigenvalues)} modes of this system")
         order = order[:n_modes]
         if band is not None:
-            limit = band.radius - (abs(band.center) if which == "smallest" else 0.0)
-            beyond = np.flatnonzero(key[order] >= limit)
+            beyond = np.flatnonzero(~_verified(band.center, band.radius, eigenvalues[order], sigma, which))
             if beyond.size:
                 raise ParameterError(
                     f"solve_modes: only {n_modes - beyond.size} modes lie where every eigenvalue was found ({band}); "

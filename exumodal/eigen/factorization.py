@@ -24,8 +24,6 @@ METHODS = ("superlu", "pardiso")
 class SuperLU:
     """scipy's SuperLU: ``MMD_AT_PLUS_A`` with a preference for diagonal pivots, ``COLAMD`` where the matrix is bordered."""
 
-    name = "superlu"
-
     def __init__(self, matrix, bordered):
         options = dict(permc_spec="COLAMD") if bordered else dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1, options=dict(SymmetricMode=True))
         self.ordering = options["permc_spec"]
@@ -45,8 +43,6 @@ class Pardiso:
 
     pypardiso's own ``solve`` hashes and checks the matrix again at every call.
     """
-
-    name = "pardiso"
 
     def __init__(self, matrix):
         import pypardiso  # an optional dependency: exumodal[fast]
@@ -97,7 +93,7 @@ def factorize(matrix, method="superlu", bordered=False):
     Returns
     -------
     SuperLU or Pardiso
-        With ``solve(rhs, transpose=False)``, ``name``, ``ordering``, ``fill``.
+        With ``solve(rhs, transpose=False)``, ``ordering``, ``fill``.
 
     Raises
     ------

@@ -326,11 +326,11 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
         factor = factorize(bordered.at(sigma), factorization, bordered.bordered)
     rng = np.random.default_rng(_SEED)
     right_T = ShiftInvert(bordered, sigma, gamma, factor)
-    left_T = ShiftInvert(bordered, sigma, gamma, factor, transpose=True)
+    symmetric = _symmetric(bordered.pencil)
+    left_T = None if symmetric else ShiftInvert(bordered, sigma, gamma, factor, transpose=True)
     limit = 2 * bordered.size - 2
     k = min(2 * n_modes + 6, limit)
     unpaired_rounds = 0
-    symmetric = _symmetric(bordered.pencil)
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
