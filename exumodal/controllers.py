@@ -160,7 +160,7 @@ class LinearController:
             for coordinate, weight, marker in actuator_terms:
                 W[local(coordinate), k] += weight
                 markers.setdefault(local(coordinate), marker)
-        self._C_q, self._C_v, self._W = C_q, C_v, W
+        self._C_q, self._C_v = C_q, C_v
 
         nz = realization.n_states
         r = realization
@@ -246,7 +246,7 @@ class LinearController:
         times, count = np.asarray(times, dtype=float), self.realization.B_r.shape[1]
         if not callable(self.reference):
             return np.broadcast_to(np.array(self.reference), times.shape + (count,)).copy()
-        values = np.array([np.asarray(self.reference(t), dtype=float) for t in times.ravel()]).reshape(-1, count)
+        values = np.array([self._reference_vector(t) for t in times.ravel()]).reshape(-1, count)
         return values.reshape(times.shape + (count,))
 
     # ---- saturation ----------------------------------------------------------------------------
@@ -273,22 +273,26 @@ class LinearController:
         """Global ODE2 indices of the controller's local coordinates (sensor and actuator nodes, then its states)."""
         return np.concatenate([np.asarray(mbs.systemData.GetNodeLTGODE2(node), dtype=int) for node in self._nodes])
 
-    def _commanded(self, times, local_coordinates, local_velocities):
+    def _commanded(self, times, local_coordinates, local_velocities, references=None):
         size = self._C_q.shape[1]
         y = local_coordinates[:, :size] @ self._C_q.T + local_velocities[:, :size] @ self._C_v.T
         r = self.realization
         u = local_coordinates[:, size:] @ r.C.T - y @ r.D_y.T
-        return u + np.atleast_2d(self.references_at(times)) @ r.D_r.T if np.any(r.D_r) else u
+        if not np.any(r.D_r):
+            return u
+        return u + np.atleast_2d(self.references_at(times) if references is None else references) @ r.D_r.T
 
     def signals(self, mbs, coordinates, velocities):
         """The sensed signals y (rows: times) from the global coordinates and velocities of a transient."""
         columns = self.columns(mbs)[: self._C_q.shape[1]]
         return coordinates[:, columns] @ self._C_q.T + velocities[:, columns] @ self._C_v.T
 
-    def forces(self, mbs, times, coordinates, velocities):
-        """The forces u applied (saturated where the controller saturates) and the commanded ones, rows: times."""
+    def forces(self, mbs, times, coordinates, velocities, references=None):
+        """The forces u applied (saturated where the controller saturates) and the commanded ones, rows: times.
+
+        ``references``: :meth:`references_at` the times, where the caller has them already."""
         columns = self.columns(mbs)
-        commanded = self._commanded(np.asarray(times), coordinates[:, columns], velocities[:, columns])
+        commanded = self._commanded(np.asarray(times), coordinates[:, columns], velocities[:, columns], references)
         if self.saturation is None:
             return commanded, commanded
         return np.clip(commanded, -self.saturation, self.saturation), commanded
@@ -322,11 +326,16 @@ class LinearController:
         terms, rate = self.signal_terms(self.tracked[0][0])
         return terms[0][0] if len(terms) == 1 and terms[0][1] == 1.0 and not rate else None
 
+    def saturated(self, commanded):
+        """Per row of commanded forces, whether any exceeds its limit (all False without saturation)."""
+        commanded = np.atleast_2d(commanded)
+        return np.zeros(len(commanded), dtype=bool) if self.saturation is None else np.any(np.abs(commanded) > self.saturation, axis=1)
+
     def warn_if_saturated(self, owner, times, commanded):
         """Warn (SaturationWarning) if the commanded forces exceeded the limits at any of ``times``."""
-        if self.saturation is None or not len(times):
+        if not len(times):
             return
-        over = np.any(np.abs(commanded) > self.saturation, axis=1)
+        over = self.saturated(commanded)
         if over.any():
             warnings.warn(
                 f"{owner}: controller {self.name!r} saturated during {np.count_nonzero(over)} of {len(times)} steps "
@@ -343,7 +352,7 @@ def saturated_controllers(mbs, coordinates, velocities, time):
     for controller in controllers_of(mbs):
         if controller.saturation is not None:
             _, commanded = controller.forces(mbs, np.array([time]), np.asarray(coordinates)[None, :], np.asarray(velocities)[None, :])
-            if np.any(np.abs(commanded[0]) > controller.saturation):
+            if controller.saturated(commanded)[0]:
                 saturated.append(controller)
     return saturated
 

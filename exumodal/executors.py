@@ -19,9 +19,8 @@ from dataclasses import dataclass
 import exudyn as exu
 import threadpoolctl
 
-from .eigen import solve_modes
+from .eigen import modal_analysis
 from .errors import InputTypeError, one_line
-from .linearize import linearize
 from .results import ModalResult
 from .scripts import build_model, load_model
 
@@ -102,10 +101,7 @@ def _analyse(builder, point, options):
             container = exu.SystemContainer()
             mbs = container.AddSystem()
             builder.build(mbs, point)
-            # all modes (n_modes None) are a dense problem; some of a large model a sparse one
-            sparse = None if options["n_modes"] else False
-            lin = linearize(mbs, at=options["at"], include_controllers=options["include_controllers"], sparse=sparse)
-            result = solve_modes(lin, n_modes=options["n_modes"])
+            result = modal_analysis(mbs, n_modes=options["n_modes"], at=options["at"], include_controllers=options["include_controllers"])
         except Exception as failure:  # any error of the builder, Exudyn or the solve belongs to this point only
             error = f"{type(failure).__name__}: {one_line(failure)}"
     said = tuple((_picklable_category(w.category), str(w.message)) for w in caught)

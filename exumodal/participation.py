@@ -46,6 +46,5 @@ def controller_participation(lin, eigenvalues, right, left):
     mask = np.array([label in states for label in lin.labels], dtype=bool)
     terms = left.conj() * (2.0 * eigenvalues * (lin.M @ right) + lin.D @ right)
     total, controller = terms.sum(axis=0), terms[mask].sum(axis=0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        share = np.where(total != 0, controller / np.where(total != 0, total, 1.0), 0.0)
-        return np.where(share != 0, np.abs(share) / (np.abs(share) + np.abs(1.0 - share)), 0.0)
+    share = np.divide(controller, total, out=np.zeros_like(controller), where=total != 0)
+    return np.abs(share) / (np.abs(share) + np.abs(1.0 - share))  # |s| + |1 - s| >= 1

@@ -180,11 +180,12 @@ class _Recorder:
         force, signal = 0, 0
         for controller in self.controllers:
             forces = slice(force, force + len(controller.force_names))
-            self.forces[block, forces], self.commanded[block, forces] = controller.forces(self.mbs, time, coordinates, velocities)
+            references = np.atleast_2d(controller.references_at(time))  # once: the user's r(t) may be costly
+            self.forces[block, forces], self.commanded[block, forces] = controller.forces(self.mbs, time, coordinates, velocities, references)
             tracked = np.array(controller.tracked).reshape(-1, 2)
             signals = slice(signal, signal + len(tracked))
             self.signals[block, signals] = controller.signals(self.mbs, coordinates, velocities)[:, tracked[:, 0]]
-            self.references[block, signals] = np.atleast_2d(controller.references_at(time))[:, tracked[:, 1]]
+            self.references[block, signals] = references[:, tracked[:, 1]]
             force, signal = forces.stop, signals.stop
         self.filled = block.stop
         return self.history(block), diverged

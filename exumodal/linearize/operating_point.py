@@ -471,8 +471,9 @@ def static_equilibrium(mbs, settings=None, sparse=False):
     time = settings.staticSolver.loadStepStart + settings.staticSolver.loadStepDuration
     n = mbs.systemData.ODE2Size()
     coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
-    length = NodeCharts(mbs, coordinates, np.zeros(n)).length
-    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse), length)
+    charts = NodeCharts(mbs, coordinates, np.zeros(n))  # at the initial coordinates; its length scale holds for all
+    length = charts.length
+    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse, charts=charts), length)
     if is_equilibrium(residuals):
         return coordinates, time
     for _ in range(2):
