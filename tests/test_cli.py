@@ -533,7 +533,9 @@ def test_verify_exposes_a_controller_the_linearization_cannot_see(tmp_path):
     assert warning.startswith("exumodal: ClosedLoopWarning: linearize: the forces of load user function(s) 1 (load1)")
     assert disagreement.startswith("exumodal: verify: modal and transient modes disagree")
     table = done.stdout[done.stdout.index("f_d modal [Hz]") :]
-    assert "UNPREDICTED: in the transient only" in table and "agrees" not in table.splitlines()[2]
+    rows = [row.rstrip() for row in table.splitlines()[2:]]
+    assert "UNPREDICTED: in the transient only" in table and any(row.endswith("DIFFERS") for row in rows)
+    assert not any(row.endswith("agrees") for row in rows)  # no row, whichever mode it pairs
     expected, _ = two_mass_eigenvalues()
     for value in expected:  # every mode the transient shows is listed
         assert f"{abs(value.imag) / (2 * math.pi):.3f}" in table

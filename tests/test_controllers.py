@@ -111,8 +111,7 @@ def test_mimo_controller_against_control_feedback(mbs):
     mimo(mbs)
     result = exumodal.modal_analysis(mbs)  # no load: the initial state is the equilibrium
     poles = control.feedback(plant_statespace(), control.ss(A_C, B_C, C_C, D_C), sign=-1).poles()
-    assert_modes(result, poles, rtol=1e-12)
-    assert len(result) == len(one_mode_per_pair(poles))  # 4 + 3 = 7 poles, none lost or spurious
+    assert_modes(result, poles, rtol=1e-12)  # 4 + 3 = 7 poles, none lost or spurious: it compares the counts too
 
 
 def test_classical_analysis_removes_the_controller_states(mbs):

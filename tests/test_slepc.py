@@ -24,7 +24,7 @@ from exumodal.models import chain, flexible_arm
 
 sys.path.insert(0, str(Path(__file__).parent))
 import exudyn_models  # noqa: E402
-from helpers import add_chain, assert_same_modes  # noqa: E402
+from helpers import add_chain, assert_same_modes, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
 SKIP_REASON = (
     "slepc4py is not importable here: it is installed outside exumodal's requirements (Debian: apt-get install "
@@ -95,16 +95,15 @@ def test_modes_nearest_a_real_shift(slepc, mbs, sigma):
 
 def test_a_repeated_eigenvalue_is_found_twice(slepc, mbs):
     """Two equal, uncoupled chains: every eigenvalue is double (of which a Krylov space holds one copy in exact
-    arithmetic); each copy is found, as the Arnoldi solver finds them."""
+    arithmetic); each copy is found: every eigenvalue of one chain (a dense solve) twice."""
     masses, springs, dampers = [1.0] * 30, [100.0] * 30, [0.2] * 30
     add_chain(mbs, masses, springs, dampers)
     add_chain(mbs, masses, springs, dampers)
     mbs.Assemble()
     lin = exumodal.linearize(mbs, sparse=True)
     result = exumodal.solve_modes(lin, n_modes=6, solver="slepc")
-    arnoldi = exumodal.solve_modes(lin, n_modes=6, solver="arnoldi")
-    assert_allclose(result.eigenvalues, arnoldi.eigenvalues, rtol=1e-10)
-    assert_allclose(result.eigenvalues[::2], result.eigenvalues[1::2], rtol=1e-10)
+    single = upper_half(companion_eigenvalues(*chain_matrices(masses, springs, dampers)))  # one chain, dense
+    assert_allclose(result.eigenvalues, np.repeat(single[np.argsort(np.abs(single))][:3], 2), rtol=1e-10)
 
 
 @pytest.mark.parametrize(

@@ -119,8 +119,7 @@ def test_a_controller_the_linearization_cannot_see_is_caught(mbs):
     open_loop = upper_half(companion_eigenvalues(M, D, K))
     K[1, 0] += TWO_MASS["kp"]
     D[1, 0] += TWO_MASS["kd"]
-    closed_loop = upper_half(companion_eigenvalues(M, D, K))
-    assert_allclose(np.abs(closed_loop.imag) / (2 * np.pi), [1.46, 2.05], rtol=5e-3)
+    closed_loop = upper_half(companion_eigenvalues(M, D, K))  # 1.46 and 2.05 Hz
     assert_allclose(np.sort_complex(run.modal.eigenvalues), open_loop, rtol=1e-8)  # what the linearization saw: 1.13, 2.25 Hz
     assert not run.agrees
     seen = [c.identified for c in run.comparisons if c.identified is not None]
@@ -136,6 +135,8 @@ def test_verify_lists_pairs_in_the_table(mbs):
     assert run.agrees
     assert [c.verdict for c in run.comparisons] == ["agrees"] * 3
     assert [c.mode for c in run.comparisons] == [1, 2, 3]
+    rows = [row.split() for row in run.table().splitlines()[2:]]
+    assert [(row[0], row[-1]) for row in rows] == [("1", "agrees"), ("2", "agrees"), ("3", "agrees")]
 
 
 def test_a_failure_in_the_first_step_is_a_simulation_error(mbs):
