@@ -473,7 +473,7 @@ class PIDController(LinearController):
         self.actuator = self.sensor if actuator is None else as_given(actuator)
         actuated = Actuator(markers=sensed.markers, weights=sensed.weights) if actuator is None else combination(mbs, actuator, owner, "actuator", Actuator)
         ideal_derivative = bool(self.kd) and not self.derivative_filter
-        realization = pid(self.kp, self.ki, self.kd, self.derivative_filter, with_rate=ideal_derivative)
+        realization = pid(self.kp, self.ki, self.kd, self.derivative_filter)
         sensors = [(sensed, "sensor")]
         if self.measurement_filter:
             realization = realization.after(*low_pass(self.measurement_filter, with_rate=ideal_derivative))

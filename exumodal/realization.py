@@ -72,15 +72,15 @@ class Realization:
         )
 
 
-def pid(kp, ki, kd, derivative_filter, with_rate):
+def pid(kp, ki, kd, derivative_filter):
     """The realization of u = kp e + ki integral(e) + kd s / (1 + derivative_filter s) e on the error e.
 
     States: the integral of e (if ki != 0), then the derivative filter's
-    state (if kd != 0 and derivative_filter > 0). With ``with_rate`` the
-    inputs are (e, e'), else e alone; an unfiltered derivative needs the rate.
+    state (if kd != 0 and derivative_filter > 0). The inputs are (e, e') for
+    an unfiltered derivative (kd != 0, no filter), which needs the rate, else e alone.
     """
     A, B, C = [], [], []
-    n_inputs = 2 if with_rate else 1
+    n_inputs = 2 if kd and not derivative_filter > 0 else 1
     D = np.zeros((1, n_inputs))
     D[0, 0] = kp
     if ki:
