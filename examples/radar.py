@@ -12,10 +12,16 @@ Replay the pass with ``rerun radar.rrd``: the radar in 3-D with the satellite
 (a point at a fixed distance in its direction, from the pass's angles) and the
 dish's line of sight (an arrow along Exudyn's boresight of the dish), the
 tracking plots, and, on the ``mode_phase`` timeline, the modes along the pass.
+
+``python examples/radar.py --mast-elements 100`` meshes the mast as a beam
+(the rigid finite element method, 2 N + 2 joint angles): its second and
+third bending modes (near 21, 26 and 66, 77 Hz) join the table, which then
+lists the lowest ten modes, and the pass runs on the meshed mast.
 """
 
+import argparse
 import math
-import sys
+from time import perf_counter
 
 import exudyn as exu
 import numpy as np
@@ -57,22 +63,27 @@ def dominated_by(modes, label):
     return int(np.argmax(share))
 
 
-def main(rrd="radar.rrd"):
+def main(rrd="radar.rrd", mast_elements=None):
     # 1. the modes at a fixed pointing: the culmination's
     container = exu.SystemContainer()
     mbs = container.AddSystem()
-    radar.build(mbs, azimuth_reference=0.0, elevation_reference=PASS.max_elevation)
-    closed_loop = exumodal.modal_analysis(mbs)
-    mechanics_only = exumodal.modal_analysis(mbs, include_controllers=False)
+    radar.build(mbs, mast_elements=mast_elements, azimuth_reference=0.0, elevation_reference=PASS.max_elevation)
+    n_modes = None if mast_elements is None else 10
+    start = perf_counter()
+    closed_loop = exumodal.modal_analysis(mbs, n_modes=n_modes)
+    solved = perf_counter() - start
+    mechanics_only = exumodal.modal_analysis(mbs, n_modes=n_modes, include_controllers=False)
     print(f"pointing at {math.degrees(PASS.max_elevation):.0f} deg elevation, closed loop (azimuth and elevation PD servos):")
     print(closed_loop.table())
+    mast = "a lumped mast" if mast_elements is None else f"a mast of {mast_elements} elements"
+    print(f"{mbs.systemData.ODE2Size()} coordinates ({mast}): linearized and solved in {solved:.2f} s")
     print("\nmechanics only (classical):")
     print(mechanics_only.table())
 
     # 2. tracking the pass, logged to Rerun, with the modes along the way
     container = exu.SystemContainer()
     mbs = container.AddSystem()
-    handles = radar.build(mbs, azimuth_reference=PASS.azimuth, elevation_reference=PASS.elevation)
+    handles = radar.build(mbs, mast_elements=mast_elements, azimuth_reference=PASS.azimuth, elevation_reference=PASS.elevation)
     times = [0.0, DURATION / 4, DURATION / 2]
     stream = exumodal.rerun.open_file(rrd)  # None with RERUN=off
     try:
@@ -99,4 +110,8 @@ def main(rrd="radar.rrd"):
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:2])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("rrd", nargs="?", default="radar.rrd", help="the Rerun file to write (default radar.rrd)")
+    parser.add_argument("--mast-elements", type=int, default=None, help="mesh the mast into this many elements (default: lumped)")
+    arguments = parser.parse_args()
+    main(arguments.rrd, mast_elements=arguments.mast_elements)

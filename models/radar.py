@@ -20,7 +20,9 @@ coordinate              joint       what moves
 The mast is a rigid body on rotational springs and dampers at its foot
 (Exudyn ``CoordinateSpringDamper`` between ground and the bending
 coordinates; likewise for torsion): a lumped model of its first bending
-mode in two planes (and of its torsion). z is up; at azimuth 0 the elevation
+mode in two planes (and of its torsion). With ``mast_elements=N`` the mast
+is a beam meshed into N rigid finite elements instead (``bend_x_i``,
+``bend_y_i``, ``torsion_i`` from the foot up; see :func:`build`). z is up; at azimuth 0 the elevation
 axis is the x axis and the dish's boresight points along +y; positive
 azimuth turns counterclockwise seen from above, positive elevation raises
 the boresight: boresight = (-sin az cos el, cos az cos el, sin el).
@@ -61,6 +63,7 @@ from dataclasses import dataclass
 import exudyn as exu
 import exudyn.graphics as graphics
 import numpy as np
+import scipy.linalg
 from exudyn.itemInterface import (
     MarkerKinematicTreeRigid,
     MarkerNodeCoordinate,
@@ -71,7 +74,7 @@ from exudyn.itemInterface import (
     VObjectKinematicTree,
 )
 
-from exumodal.checks import nonnegative_number, positive_number, real_number
+from exumodal.checks import nonnegative_number, positive_integer, positive_number, real_number
 from exumodal.controllers import PDController, PIDController
 from exumodal.errors import InputTypeError, ParameterError
 from exumodal.linearize import CoordinateLabel
@@ -104,7 +107,8 @@ class Radar:
     markers : tuple of int
         A ``MarkerNodeCoordinate`` per coordinate, in the same order.
     springs : tuple of int
-        The mast's ``CoordinateSpringDamper`` objects (bend_x, bend_y[, torsion]).
+        The mast's ``CoordinateSpringDamper`` objects (bend_x, bend_y[, torsion]),
+        per element from the foot for a meshed mast.
     dish : int
         A ``MarkerKinematicTreeRigid`` at the dish's centre (on the elevation
         axis), in the dish's frame: its boresight is the frame's y axis.
@@ -201,6 +205,7 @@ def build(
     mast_damping=8.0e3,
     torsion_stiffness=None,
     torsion_damping=0.0,
+    mast_elements=None,
     turntable_mass=200.0,
     turntable_inertia=(100.0, 100.0, 150.0),
     turntable_com_height=0.5,
@@ -249,6 +254,22 @@ def build(
         is the torsion mode's inertia.
     torsion_damping : float
         Torsional damping [N m s/rad], >= 0 (with ``torsion_stiffness`` only).
+    mast_elements : int, optional
+        Default None: the lumped mast above (one rigid body on its foot
+        springs). N >= 1: the mast as a uniform Euler-Bernoulli beam of
+        bending stiffness EI = mast_stiffness H / 3 (the lumped mast's tip
+        stiffness under a tip force) and torsional stiffness GJ =
+        torsion_stiffness H, meshed by the rigid finite element method into
+        N elements: their springs (EI / h, GJ / h, the damping scaled
+        alike: stiffness-proportional, so that the high bending modes are
+        overdamped, their eigenvalues gathering at -mast_stiffness /
+        mast_damping) at the elements' centres, rigid pieces in between (see
+        ``_mast_pieces``). The coordinates are then ``bend_x_i``,
+        ``bend_y_i`` (and ``torsion_i``), i = 1..N from the foot, then
+        ``azimuth`` and ``elevation``; ``mast_inertia`` about x and y must be
+        at least the rod's m H^2 / 12. The frequencies converge as 1 / N^2
+        to the beam's (a test checks it against the continuum with the
+        turntable and dish as its tip body).
     turntable_mass : float
         Mass of the turntable (yoke, elevation drive) [kg], > 0.
     turntable_inertia : sequence of 3 float
@@ -308,6 +329,8 @@ def build(
     if torsion:
         torsion_stiffness = positive_number(owner, "torsion_stiffness", torsion_stiffness)
     torsion_damping = nonnegative_number(owner, "torsion_damping", torsion_damping)
+    if mast_elements is not None:
+        mast_elements = positive_integer(owner, "mast_elements", mast_elements)
     turntable_mass = positive_number(owner, "turntable_mass", turntable_mass)
     turntable_inertia = _principal_inertias(owner, "turntable_inertia", turntable_inertia)
     turntable_com_height = nonnegative_number(owner, "turntable_com_height", turntable_com_height)
@@ -333,28 +356,35 @@ def build(
         "azimuth": _initial(owner, "azimuth", azimuth, azimuth_rate, azimuth_reference),
         "elevation": _initial(owner, "elevation", elevation, elevation_rate, elevation_reference),
     }
-    # the P-delta effect: tilting the mast by theta lowers the potential by g sum(m z) theta^2 / 2
-    gravity_stiffness = gravity * (
-        mast_mass * mast_height / 2
-        + turntable_mass * (mast_height + turntable_com_height)
-        + dish_mass * (mast_height + elevation_height)
-    )
+    pieces = _mast_pieces(owner, mast_height, mast_mass, mast_inertia, mast_elements)
+    # the lumped mast's stiffnesses are its foot springs; a meshed mast's springs are EI / h and GJ / h of
+    # its elements, with EI = mast_stiffness H / 3 (the lumped mast's tip stiffness) and GJ = torsion_stiffness H
+    bending_scale, torsion_scale = (1.0, 1.0) if mast_elements is None else (mast_elements / 3.0, float(mast_elements))
+    tops = ((turntable_mass, turntable_com_height), (dish_mass, elevation_height))
     for axis, stiffness in zip("xy", mast_stiffness):
-        if stiffness <= gravity_stiffness:
+        critical = _buckling_stiffness(pieces, bending_scale, tops, gravity)
+        if stiffness <= critical:
             raise ParameterError(
-                f"{owner}: mast_stiffness about {axis} must exceed the gravity stiffness g sum(m z) = "
-                f"{gravity_stiffness:.6g} N m/rad (else the mast buckles), got {stiffness}"
+                f"{owner}: mast_stiffness about {axis} must exceed the stiffness at which gravity buckles the mast, "
+                f"{critical:.6g} N m/rad (g sum(m z) for the lumped mast), got {stiffness}"
             )
 
-    names = COORDINATES if torsion else COORDINATES[1:]
+    # the joints, from the foundation up: (coordinate name, joint type, offset from the parent joint, link, link name);
+    # a link is (mass, centre of mass, inertia) in its joint's frame; the torsion and bend_x frames are massless
+    massless = (0.0, [0.0, 0.0, 0.0], np.zeros((3, 3)))
+    joints, below = [], 0.0
+    for number, (height, length, mass, inertia) in enumerate(pieces, start=1):
+        suffix = "" if mast_elements is None else f"_{number}"
+        offset = [0.0, 0.0, height - below]
+        below = height
+        for axis in ("torsion", "bend_x")[0 if torsion else 1 :]:
+            joints.append((axis + suffix, axis, offset, massless, f"{axis}_frame{suffix}"))
+            offset = [0.0, 0.0, 0.0]
+        joints.append(("bend_y" + suffix, "bend_y", offset, (mass, [0.0, 0.0, length / 2], np.diag(inertia)), "mast" + suffix))
+    joints.append(("azimuth", "azimuth", [0.0, 0.0, mast_height - below], (turntable_mass, [0.0, 0.0, turntable_com_height], np.diag(turntable_inertia)), "turntable"))
+    joints.append(("elevation", "elevation", [0.0, 0.0, elevation_height], (dish_mass, [0.0, 0.0, 0.0], np.diag(dish_inertia)), "dish"))
+    names = tuple(joint[0] for joint in joints)
     n = len(names)
-    # links: (parent joint offset, mass, centre of mass, inertia) in the link's joint frame;
-    # the bending (and torsion) joints at the foot are massless frames, the mast is the last of them
-    none = (0.0, [0.0, 0.0, 0.0], np.zeros((3, 3)))
-    links = {name: ([0.0, 0.0, 0.0],) + none for name in names}
-    links["bend_y"] = ([0.0, 0.0, 0.0], mast_mass, [0.0, 0.0, mast_height / 2], np.diag(mast_inertia))
-    links["azimuth"] = ([0.0, 0.0, mast_height], turntable_mass, [0.0, 0.0, turntable_com_height], np.diag(turntable_inertia))
-    links["elevation"] = ([0.0, 0.0, elevation_height], dish_mass, [0.0, 0.0, 0.0], np.diag(dish_inertia))
 
     start = np.zeros(n)
     start_rates = np.zeros(n)
@@ -369,32 +399,34 @@ def build(
             numberOfODE2Coordinates=n,
         )
     )
-    link_graphics = _link_graphics(names, mast_height, elevation_height, dish_mass, dish_inertia)
+    link_graphics = _link_graphics(joints, pieces, elevation_height, dish_mass, dish_inertia)
     tree = mbs.AddObject(
         ObjectKinematicTree(
             name="radar",
             nodeNumber=node,
-            jointTypes=[_JOINT_TYPES[name] for name in names],
+            jointTypes=[_JOINT_TYPES[joint[1]] for joint in joints],
             linkParents=list(range(-1, n - 1)),
             jointTransformations=exu.Matrix3DList([np.eye(3)] * n),
-            jointOffsets=exu.Vector3DList([links[name][0] for name in names]),
-            linkMasses=[links[name][1] for name in names],
-            linkCOMs=exu.Vector3DList([links[name][2] for name in names]),
-            linkInertiasCOM=exu.Matrix3DList([links[name][3] for name in names]),
+            jointOffsets=exu.Vector3DList([joint[2] for joint in joints]),
+            linkMasses=[joint[3][0] for joint in joints],
+            linkCOMs=exu.Vector3DList([joint[3][1] for joint in joints]),
+            linkInertiasCOM=exu.Matrix3DList([joint[3][2] for joint in joints]),
             gravity=[0.0, 0.0, -gravity],
             visualization=VObjectKinematicTree(show=True, graphicsDataList=link_graphics),
         )
     )
     # Exudyn does not give a kinematic tree's graphics back (GetObject): exumodal's 3-D scene finds them here
-    link_names = {"torsion": "torsion_frame", "bend_x": "bend_frame", "bend_y": "mast", "azimuth": "turntable", "elevation": "dish"}
-    mbs.variables.setdefault(LINK_GRAPHICS_KEY, {})[int(tree)] = dict(graphics=link_graphics, names=[link_names[name] for name in names])
+    mbs.variables.setdefault(LINK_GRAPHICS_KEY, {})[int(tree)] = dict(graphics=link_graphics, names=[joint[4] for joint in joints])
     # each coordinate's marker carries the coordinate's name: plots and tables name it so (exumodal.rerun.names)
     markers = tuple(int(mbs.AddMarker(MarkerNodeCoordinate(name=name, nodeNumber=node, coordinate=i))) for i, name in enumerate(names))
     dish = mbs.AddMarker(MarkerKinematicTreeRigid(name="dish", objectNumber=tree, linkNumber=n - 1, localPosition=[0.0, 0.0, 0.0]))
     ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
-    supports = [("bend_x", mast_stiffness[0], mast_damping[0]), ("bend_y", mast_stiffness[1], mast_damping[1])]
-    if torsion:
-        supports.append(("torsion", torsion_stiffness, torsion_damping))
+    supports = []
+    for number in range(1, len(pieces) + 1):
+        suffix = "" if mast_elements is None else f"_{number}"
+        supports += [(f"{axis}{suffix}", bending_scale * k, bending_scale * c) for axis, k, c in zip(("bend_x", "bend_y"), mast_stiffness, mast_damping)]
+        if torsion:
+            supports.append((f"torsion{suffix}", torsion_scale * torsion_stiffness, torsion_scale * torsion_damping))
     springs = tuple(
         int(
             mbs.AddObject(
@@ -428,28 +460,92 @@ def build(
     )
 
 
-def _link_graphics(names, mast_height, elevation_height, dish_mass, dish_inertia):
-    """Exudyn graphics of each link in its joint frame: the mast, the turntable with its yoke, the dish with its feed.
+def _mast_pieces(owner, mast_height, mast_mass, mast_inertia, elements):
+    """The mast's moving rigid pieces: (height of the joint below, length, mass, principal inertias) each.
+
+    Lumped (``elements`` None): the whole mast on its foot joint. Meshed: the
+    rigid finite element method, its N elements of length h = H / N each
+    lumped into a spring at its centre, (i - 1/2) h, with the rigid pieces
+    between (the top one h / 2 long, the half element below the first
+    spring fixed to the ground). Each piece takes its share of the mass
+    and of the polar moment, and about x and y the rod's m l^2 / 12 plus
+    its share of the cross-section's rotary inertia, m r^2 with
+    r^2 = I / m - H^2 / 12 from the whole mast's ``mast_inertia``.
+    """
+    if elements is None:
+        return [(0.0, mast_height, mast_mass, list(mast_inertia))]
+    gyration = [inertia / mast_mass - mast_height**2 / 12 for inertia in mast_inertia[:2]]
+    for axis, value, square in zip("xy", mast_inertia, gyration):
+        if square < -1e-12 * mast_height**2:
+            raise ParameterError(
+                f"{owner}: with mast_elements the mast is a rod: mast_inertia about {axis} must be at least a thin rod's "
+                f"m H^2 / 12 = {mast_mass * mast_height**2 / 12:.6g} kg m^2, got {value}"
+            )
+    h = mast_height / elements
+    pieces = []
+    for number in range(1, elements + 1):
+        length = h if number < elements else h / 2
+        mass = mast_mass * length / mast_height
+        bending = [mass * (length**2 / 12 + max(square, 0.0)) for square in gyration]
+        pieces.append(((number - 0.5) * h, length, mass, bending + [mast_inertia[2] * length / mast_height]))
+    return pieces
+
+
+def _buckling_stiffness(pieces, scale, tops, gravity):
+    """The ``mast_stiffness`` at which gravity buckles the mast in one plane, [N m/rad].
+
+    In the pieces' absolute tilts phi (joint angles phi_i - phi_(i-1)) the
+    springs, ``scale`` times the mast's stiffness k, store k scale sum
+    (phi_i - phi_(i-1))^2 / 2, and gravity releases g sum w_i phi_i^2 / 2,
+    w_i the first moment about piece i's joint of what tilting it lowers:
+    its own mass at half its length, the mass above at its length, and on
+    the top piece the turntable and dish (``tops``: mass and height above the
+    mast's top) at their heights. k buckles the mast where k S - g W is
+    singular: the largest eigenvalue of W v = k S v (g sum(m z) for one piece).
+    """
+    count = len(pieces)
+    masses, lengths = np.array([piece[2] for piece in pieces]), np.array([piece[1] for piece in pieces])
+    above = masses[::-1].cumsum()[::-1] - masses + sum(mass for mass, _ in tops)
+    moments = masses * lengths / 2 + lengths * above
+    moments[-1] += sum(m * z for m, z in tops)
+    differences = np.eye(count) - np.eye(count, k=-1)
+    springs = scale * differences.T @ differences
+    return float(gravity * scipy.linalg.eigh(np.diag(moments), springs, eigvals_only=True, subset_by_index=[count - 1, count - 1])[0])
+
+
+def _link_graphics(joints, pieces, elevation_height, dish_mass, dish_inertia):
+    """Exudyn graphics of each link in its joint frame: the mast's pieces, the turntable with its yoke, the dish with its feed.
 
     The dish is a thin disk whose radius follows from its inertia about the
-    boresight, m R^2 / 2; the mast's foot is at the origin.
+    boresight, m R^2 / 2. The first piece is drawn down to the ground (a
+    meshed mast's fixed half element: it moves with that piece in the
+    picture, by deflections too small to see).
     """
     radius = math.sqrt(2.0 * dish_inertia[1] / dish_mass)
     grey, dark, white = [0.6, 0.6, 0.62, 1.0], [0.25, 0.27, 0.3, 1.0], [0.92, 0.92, 0.95, 1.0]
-    parts = {name: [] for name in names}
-    parts["bend_y"] = [graphics.Cylinder(pAxis=[0.0, 0.0, 0.0], vAxis=[0.0, 0.0, mast_height], radius=0.3, color=grey, nTiles=24)]
     yoke = max(elevation_height, 0.3)
-    parts["azimuth"] = [
-        graphics.Cylinder(pAxis=[0.0, 0.0, 0.0], vAxis=[0.0, 0.0, 0.25], radius=0.7, color=dark, nTiles=24),
-        graphics.Brick(centerPoint=[-(radius + 0.15), 0.0, yoke / 2], size=[0.2, 0.4, yoke], color=dark),
-        graphics.Brick(centerPoint=[radius + 0.15, 0.0, yoke / 2], size=[0.2, 0.4, yoke], color=dark),
-    ]
-    parts["elevation"] = [
-        graphics.Cylinder(pAxis=[0.0, -0.1, 0.0], vAxis=[0.0, 0.2, 0.0], radius=radius, color=white, nTiles=48),
-        graphics.Cylinder(pAxis=[0.0, 0.1, 0.0], vAxis=[0.0, 0.5 * radius, 0.0], radius=0.05, color=dark, nTiles=8),
-        graphics.Cylinder(pAxis=[-(radius + 0.05), 0.0, 0.0], vAxis=[2 * radius + 0.1, 0.0, 0.0], radius=0.08, color=dark, nTiles=12),
-    ]
-    return [parts[name] for name in names]
+    parts = dict(
+        azimuth=[
+            graphics.Cylinder(pAxis=[0.0, 0.0, 0.0], vAxis=[0.0, 0.0, 0.25], radius=0.7, color=dark, nTiles=24),
+            graphics.Brick(centerPoint=[-(radius + 0.15), 0.0, yoke / 2], size=[0.2, 0.4, yoke], color=dark),
+            graphics.Brick(centerPoint=[radius + 0.15, 0.0, yoke / 2], size=[0.2, 0.4, yoke], color=dark),
+        ],
+        elevation=[
+            graphics.Cylinder(pAxis=[0.0, -0.1, 0.0], vAxis=[0.0, 0.2, 0.0], radius=radius, color=white, nTiles=48),
+            graphics.Cylinder(pAxis=[0.0, 0.1, 0.0], vAxis=[0.0, 0.5 * radius, 0.0], radius=0.05, color=dark, nTiles=8),
+            graphics.Cylinder(pAxis=[-(radius + 0.05), 0.0, 0.0], vAxis=[2 * radius + 0.1, 0.0, 0.0], radius=0.08, color=dark, nTiles=12),
+        ],
+    )
+    mast = iter(pieces)
+    link_graphics = []
+    for _, axis, _, _, _ in joints:
+        if axis == "bend_y":
+            height, length, _, _ = next(mast)
+            foot = height if len(link_graphics) < 3 else 0.0  # the first piece (after at most two massless frames)
+            link_graphics.append([graphics.Cylinder(pAxis=[0.0, 0.0, -foot], vAxis=[0.0, 0.0, length + foot], radius=0.3, color=grey, nTiles=24)])
+        else:
+            link_graphics.append(parts.get(axis, []))
+    return link_graphics
 
 
 @dataclass(frozen=True)

@@ -29,15 +29,18 @@ Independent references, none of them computed by exumodal or Exudyn:
 import importlib.util
 import inspect
 import math
+import re
 from pathlib import Path
 
 import exudyn as exu
 import numpy as np
 import pytest
+import scipy.linalg
 from exudyn.itemInterface import SensorKinematicTree
 from helpers import companion_eigenvalues, read_rrd, rrd_verifies, upper_half
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 import exumodal
 from exumodal.errors import InputTypeError, ParameterError
@@ -266,12 +269,144 @@ def test_negative_gain_is_unstable(mbs):
 
 
 # --------------------------------------------------------------------------
+# a meshed mast: the rigid finite element method against the Euler-Bernoulli beam
+# --------------------------------------------------------------------------
+
+
+def cantilever_with_tip_body(EI, mass_per_length, length, tip, count):
+    """The ``count`` lowest circular frequencies of a clamped Euler-Bernoulli beam with a rigid body at its free end.
+
+    ``tip`` = (M, S, J): the body's mass, first and second moments about the beam's tip, its inertia
+    for (deflection W, slope W'). W = a (cosh bx - cos bx) + b (sinh bx - sin bx) is clamped at
+    x = 0; the stationarity of U - omega^2 T gives at x = L
+
+        EI W''' + omega^2 (M W + S W') = 0,    EI W'' - omega^2 (S W + J W') = 0
+
+    with b^4 = omega^2 m / EI: the roots of the 2 x 2 determinant in b, bracketed on a fine grid
+    (checked: 1 + cos cosh = 0 without a body, b L = 1.24792 for a tip mass M = m L, Blevins, Table 8-8).
+    """
+    M, S, J = tip
+
+    def determinant(b):
+        w2 = EI * b**4 / mass_per_length
+        c, s, ch, sh = np.cos(b * length), np.sin(b * length), np.cosh(b * length), np.sinh(b * length)
+        W, W1 = np.array([ch - c, sh - s]), b * np.array([sh + s, ch - c])
+        W2, W3 = b**2 * np.array([ch + c, sh + s]), b**3 * np.array([sh - s, ch + c])
+        return np.linalg.det(np.array([EI * W3 + w2 * (M * W + S * W1), EI * W2 - w2 * (S * W + J * W1)])) / ch**2
+
+    grid = np.linspace(1e-3, (count + 2) * math.pi / length, 20000)
+    values = [determinant(b) for b in grid]
+    roots = [brentq(determinant, a, b, xtol=1e-14) for a, b, fa, fb in zip(grid, grid[1:], values, values[1:]) if fa * fb < 0]
+    return math.sqrt(EI / mass_per_length) * np.array(roots[:count]) ** 2
+
+
+def test_cantilever_reference():
+    """The reference itself: without a body 1 + cos(bL) cosh(bL) = 0; a tip mass m L: bL = 1.24792 (Blevins, Table 8-8)."""
+    roots = np.array([1.8751040687, 4.6940911330, 7.8547574382])
+    assert_allclose(cantilever_with_tip_body(1.0, 1.0, 1.0, (0.0, 0.0, 0.0), 3), roots**2, rtol=1e-9)
+    assert_allclose(math.sqrt(cantilever_with_tip_body(1.0, 1.0, 1.0, (1.0, 0.0, 0.0), 1)[0]), 1.24792, atol=1e-5)
+
+
+def bending_y_frequencies(mbs, elements, count):
+    """The ``count`` lowest frequencies of the modes in the bend_y coordinates of a radar with a meshed mast."""
+    rod = RADAR["mast_mass"] * RADAR["mast_height"] ** 2 / 12
+    handles = build(
+        mbs, mast_elements=elements, gravity=0.0, mast_damping=0.0, mast_inertia=(rod, rod, 45.0), azimuth_reference=0.0, elevation_reference=0.0
+    )
+    result = exumodal.modal_analysis(mbs)
+    rows = [list(result.labels).index(handles.label(name)) for name in handles.coordinate_names if name.startswith("bend_y")]
+    assert len(rows) == elements
+    share = np.linalg.norm(result.shapes[rows], axis=0) / np.linalg.norm(result.shapes, axis=0)
+    in_plane = share > 1 - 1e-9
+    assert in_plane.sum() == elements  # the plane is decoupled at this pointing: one mode per piece
+    assert np.all(np.abs(result.damping_ratios[in_plane]) < 1e-8)  # undamped: no mast damping, no servo in the plane
+    return np.sort(result.natural_frequencies[in_plane])[:count]
+
+
+def test_meshed_mast_converges_to_the_beam():
+    """A meshed mast's bending modes converge as 1 / N^2 to the Euler-Bernoulli cantilever's with the turntable and dish on top.
+
+    At azimuth 0, elevation 0, without gravity or mast damping, the bend_y plane is decoupled from
+    the servos: the turntable and the dish ride on the mast's top as one rigid body. About the top,
+    in the plane: M = 200 + 300 kg, S = 200 * 0.5 + 300 * 1.0 kg m (their centres of mass above it),
+    J = 100 + 200 * 0.5^2 + 600 + 300 * 1.0^2 kg m^2 (the dish's 600 about its boresight, y).
+    The beam: EI = mast_stiffness H / 3, m = 100 kg/m, a thin rod (mast_inertia m H^2 / 12, no
+    rotary inertia of the cross-section). Seen: errors 2.1e-4, 7.4e-4, 3.1e-3 (N = 20) and
+    5.4e-5, 1.9e-4, 7.7e-4 (N = 40) in the lowest three (2.90, 18.5, 63.1 Hz), ratios 4.001-4.008; the
+    Richardson extrapolation (4 f_40 - f_20) / 3 within 2.1e-6 of the beam.
+    """
+    p = RADAR
+    tip = (
+        p["turntable_mass"] + p["dish_mass"],
+        p["turntable_mass"] * p["turntable_com_height"] + p["dish_mass"] * p["elevation_height"],
+        p["turntable_inertia"][1] + p["turntable_mass"] * p["turntable_com_height"] ** 2 + J_BORE + p["dish_mass"] * p["elevation_height"] ** 2,
+    )
+    beam = cantilever_with_tip_body(p["mast_stiffness"] * p["mast_height"] / 3, p["mast_mass"] / p["mast_height"], p["mast_height"], tip, 3)
+    coarse, fine = (bending_y_frequencies(exu.SystemContainer().AddSystem(), elements, 3) for elements in (20, 40))
+    assert np.all(np.abs(fine / beam - 1) < 1e-3)
+    assert_allclose((coarse - beam) / (fine - beam), 4.0, rtol=5e-3)  # second order
+    assert_allclose((4 * fine - coarse) / 3, beam, rtol=1e-5)
+
+
+def test_meshed_mast_buckling_stiffness():
+    """The builder's buckling stiffness of a meshed mast is where Exudyn's linearized stiffness turns singular.
+
+    Exudyn's K of the bend_y coordinates is k A + G in the mast's stiffness k (springs A, gravity
+    G from the kinematic tree): two linearizations give A and G, and the largest eigenvalue of
+    -G v = k A v the critical k. The builder computes it from its own energy sum; just above it
+    the mast stands (one bending mode near 0 Hz), just below the builder refuses."""
+
+    def bend_y_block(stiffness):
+        mbs = exu.SystemContainer().AddSystem()
+        handles = build(mbs, mast_elements=4, mast_stiffness=stiffness, azimuth_reference=0.0, elevation_reference=0.0)
+        lin = exumodal.linearize(mbs)
+        rows = [list(lin.labels).index(handles.label(f"bend_y_{i}")) for i in range(1, 5)]
+        return lin.K[np.ix_(rows, rows)]
+
+    k1, k2 = 8e6, 1.6e7
+    K1, K2 = bend_y_block(k1), bend_y_block(k2)
+    springs = (K2 - K1) / (k2 - k1)
+    critical = scipy.linalg.eigh(-(K1 - k1 * springs), springs, eigvals_only=True)[-1]
+    assert 1e4 < critical < 1e6
+    with pytest.raises(ParameterError, match="mast_stiffness about x must exceed the stiffness at which gravity buckles the mast") as refused:
+        build(exu.SystemContainer().AddSystem(), mast_elements=4, mast_stiffness=(1 - 1e-5) * critical)
+    assert_allclose(float(re.search(r"buckles the mast, (\S+) N m/rad", str(refused.value)).group(1)), critical, rtol=1e-5)  # 6 digits
+    mbs = exu.SystemContainer().AddSystem()
+    build(mbs, mast_elements=4, mast_stiffness=(1 + 1e-3) * critical, azimuth_reference=0.0, elevation_reference=0.0)
+    result = exumodal.modal_analysis(mbs)
+    assert result.is_stable
+    assert np.min(result.natural_frequencies) < 0.05 * math.sqrt(critical / RADAR["mast_mass"])
+
+
+def test_one_mast_element_by_hand(mbs):
+    """One element: a spring EI / h = mast_stiffness / 3 at half height, carrying the upper half of the mast.
+
+    The stiffness by hand: the spring less gravity's g sum(m z) over what the joint carries, the
+    upper half (250 kg, its centre 1.25 m above the joint) and the turntable and dish (2.5 m above
+    the joint, plus their heights above the mast's top)."""
+    handles = build(mbs, mast_elements=1, azimuth_reference=0.0, elevation_reference=0.0)
+    lin = exumodal.linearize(mbs)
+    p = RADAR
+    half = p["mast_height"] / 2
+    carried = p["mast_mass"] / 2 * half / 2 + p["turntable_mass"] * (half + p["turntable_com_height"]) + p["dish_mass"] * (half + p["elevation_height"])
+    assert handles.coordinate_names == ("bend_x_1", "bend_y_1", "azimuth", "elevation")
+    for name in ("bend_x_1", "bend_y_1"):
+        row = list(lin.labels).index(handles.label(name))
+        assert_allclose(lin.K[row, row], p["mast_stiffness"] / 3 - p["gravity"] * carried, rtol=1e-7)
+        assert_allclose(lin.D[row, row], p["mast_damping"] / 3, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------
 # the transient confirms the modes
 # --------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("torsion", [False, True], ids=["torsion-rigid", "torsion-flexible"])
-def test_transient_confirms_the_modes(mbs, torsion):
+@pytest.mark.parametrize(
+    "mast, modes, time_step",
+    [({}, 4, STEP), (TORSION, 5, STEP), (dict(mast_elements=2), 6, 2e-4)],
+    ids=["torsion-rigid", "torsion-flexible", "meshed-mast"],
+)
+def test_transient_confirms_the_modes(mbs, mast, modes, time_step):
     """Acceptance: every mode's frequency from a free response within 1e-3 of the modal solve.
 
     The free response: both references stepped by 1e-6 rad at t = 0 from a fixed pointing
@@ -281,7 +416,9 @@ def test_transient_confirms_the_modes(mbs, torsion):
     nonlinearity, 1e-6 rad by 5e-6. What remains is the trapezoidal rule's own error, about
     -(omega h)^2 / 12: 7.5e-6 at the mast's 3.1 Hz, and at the torsion mode (15.3 Hz damped,
     zeta = 0.41) 8e-5 in frequency and 1.6e-4 in damping ratio. Against the rule's image of the
-    modal eigenvalue the transient agrees to 2e-5 (seen: 7e-6, the azimuth mode).
+    modal eigenvalue the transient agrees to 2e-5 (seen: 7e-6, the azimuth mode). A mast of two
+    elements adds its second bending modes at 20.9 and 27.2 Hz (a step of 2e-4 s: the rule's error
+    there is 9e-5).
     """
     pointing, step = (0.3, 0.6), 1e-6
     handles = build(
@@ -290,20 +427,20 @@ def test_transient_confirms_the_modes(mbs, torsion):
         elevation=pointing[1],
         azimuth_reference=pointing[0] + step,
         elevation_reference=pointing[1] + step,
-        **(TORSION if torsion else {}),
+        **mast,
     )
-    result = verify(mbs, 5.0, STEP, at="static")
+    result = verify(mbs, 5.0, time_step, at="static")
     # the static equilibrium is the commanded pointing with the mast upright
     commanded = np.zeros(len(handles.coordinate_names))
     commanded[[handles.coordinate("azimuth"), handles.coordinate("elevation")]] = pointing[0] + step, pointing[1] + step
     at_commanded = exumodal.modal_analysis(mbs, at=(commanded, np.zeros_like(commanded)))
     assert_allclose(result.modal.eigenvalues, at_commanded.eigenvalues, rtol=1e-9)
-    assert len(result.comparisons) == len(result.modal) == (5 if torsion else 4)
+    assert len(result.comparisons) == len(result.modal) == modes
     assert all(comparison.identified is not None for comparison in result.comparisons), result.table()
     assert result.max_frequency_error <= 1e-3, result.table()
     assert result.max_damping_error <= 1e-3, result.table()
     for comparison in result.comparisons:
-        image = trapezoidal_image(comparison.modal, STEP)
+        image = trapezoidal_image(comparison.modal, time_step)
         assert abs(comparison.identified - image) <= 2e-5 * abs(comparison.modal), result.table()
 
 
@@ -498,8 +635,11 @@ def test_example(tmp_path, capsys):
         (dict(dish_inertia=(300.0, 600.0)), ParameterError, "radar.build: dish_inertia must be three principal moments of inertia, got 2 values"),
         (dict(turntable_inertia=150.0), InputTypeError, "radar.build: turntable_inertia must be three principal moments of inertia, got 150.0"),
         (dict(mast_inertia=(1060.0, -1.0, 45.0)), ParameterError, r"radar.build: mast_inertia\[1\] must be > 0, got -1.0"),
-        (dict(mast_stiffness=4.0e4), ParameterError, r"mast_stiffness about x must exceed the gravity stiffness g sum\(m z\) = 40711.5 N m/rad \(else the mast buckles\), got 40000.0"),
-        (dict(mast_stiffness=(8e6, 1e4)), ParameterError, "mast_stiffness about y must exceed the gravity stiffness"),
+        (dict(mast_stiffness=4.0e4), ParameterError, r"mast_stiffness about x must exceed the stiffness at which gravity buckles the mast, 40711.5 N m/rad \(g sum\(m z\) for the lumped mast\), got 40000.0"),
+        (dict(mast_stiffness=(8e6, 1e4)), ParameterError, "mast_stiffness about y must exceed the stiffness at which gravity buckles the mast"),
+        (dict(mast_elements=2.5), InputTypeError, r"radar.build: mast_elements must be an integer, got 2.5 \(float\)"),
+        (dict(mast_elements=0), ParameterError, "radar.build: mast_elements must be >= 1, got 0"),
+        (dict(mast_elements=4, mast_inertia=(1000.0, 1000.0, 45.0)), ParameterError, r"radar.build: with mast_elements the mast is a rod: mast_inertia about x must be at least a thin rod's m H\^2 / 12 = 1041.67 kg m\^2, got 1000.0"),
         (dict(mast_stiffness=(8e6, 8e6, 8e6)), ParameterError, r"mast_stiffness must be one value or a pair \(about x, about y\), got 3 values"),
         (dict(mast_damping=-1.0), ParameterError, "radar.build: mast_damping must be >= 0, got -1.0"),
         (dict(torsion_stiffness=0.0), ParameterError, "radar.build: torsion_stiffness must be > 0, got 0.0"),
@@ -520,6 +660,9 @@ def test_example(tmp_path, capsys):
         "mast-inertia-negative",
         "mast-buckles",
         "mast-buckles-about-y",
+        "mast-elements-float",
+        "mast-elements-zero",
+        "mast-elements-inertia-below-a-rod",
         "mast-stiffness-three-values",
         "mast-damping-negative",
         "torsion-stiffness-zero",
