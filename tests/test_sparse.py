@@ -25,7 +25,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.controllers import controllers_of
-from exumodal.linearize import SPARSE_ABOVE
+from exumodal.linearize import DENSE_NODES, SPARSE_ABOVE
 from exumodal.models import chain, flexible_arm, one_dof, radar
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -65,6 +65,8 @@ MODELS = {
     "state-space-mimo": (lambda mbs: test_controllers.mimo(mbs, reference=[0.1, 0.0]), dict(at="static")),
     "relative-joint-pd": (lambda mbs: test_controllers.joint_pd_arm(mbs, relative=True), dict(at="static")),
     "radar-pid": (lambda mbs: radar.build(mbs, azimuth_ki=2e3, elevation_ki=1.5e3, derivative_filter=0.01), dict(at="static")),
+    # 62 joint angles on one node: each foot spring's local matrix is cut to its own coordinate
+    "radar-meshed-mast": (lambda mbs: radar.build(mbs, mast_elements=20, torsion_stiffness=5e5), dict(at="static")),
     "two-oscillators": (lambda mbs: two_oscillators.build(mbs, k1=100.0, k2=120.0, coupling=5.0, damping=0.1), dict()),
     "tensioned-string": (lambda mbs: test_static.tensioned_string(mbs, **dict(test_static.STRING, n_elements=8)), dict(at="static")),
     # unstretched: off its equilibrium, its linear constraints keep the model's coordinates
@@ -120,13 +122,20 @@ def both_of_model(mbs, name, **kwargs):
         return tuple(exumodal.linearize(mbs, sparse=sparse, **model_kwargs, **kwargs) for sparse in (False, True))
 
 
-def assert_same_matrices(dense, sparse):
+#: the entries of both linearizations agree to this, relative to the largest: Richardson-extrapolated (dense) against
+#: fourth-order central differences (sparse) where an item has no analytic Jacobian ...
+SAME_ENTRIES = 1e-10
+#: ... but Exudyn's dense export differentiates a kinematic tree numerically: the meshed mast's D at rest has
+#: velocity-term entries of 1.0e-10 ||D|| (exactly 0 in the per-item Jacobian: the gyroscopic terms are quadratic)
+SAME_ENTRIES_OF = {"radar-meshed-mast": 2e-10}
+
+
+def assert_same_matrices(dense, sparse, tolerance=SAME_ENTRIES):
     """M, D, K, G and the accelerations of both linearizations, the sparse one sparse."""
     assert sparse.is_sparse and not dense.is_sparse
     for field in ("M", "D", "K", "constraint_jacobian"):
         expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
-        # Richardson-extrapolated (dense) against fourth-order central differences (sparse) where an item has no analytic Jacobian
-        assert_allclose(actual, expected, rtol=0, atol=1e-10 * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
+        assert_allclose(actual, expected, rtol=0, atol=tolerance * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
     assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
     assert sparse.labels == dense.labels
 
@@ -136,7 +145,7 @@ def test_sparse_linearization_equals_the_dense_one(mbs, name):
     """M, D, K, G, multipliers and accelerations of the per-item assembly against Exudyn's dense export; the
     eigenvalues of both (dense QZ of each: the solvers are compared below) to 1e-10, shapes up to scale."""
     dense, sparse = both_of_model(mbs, name)
-    assert_same_matrices(dense, sparse)
+    assert_same_matrices(dense, sparse, SAME_ENTRIES_OF.get(name, SAME_ENTRIES))
     assert_allclose(sparse.multipliers, dense.multipliers, rtol=1e-10, atol=1e-12)
     assert sparse.is_equilibrium == dense.is_equilibrium
     assert sparse.controller_states.tolist() == dense.controller_states.tolist()
@@ -167,6 +176,8 @@ SOLVER_MODELS = {
     "arm-clamped": lambda mbs: flexible_arm.build(mbs, n_elements=16, kp=1e3),
     # controller states (massless rows: a singular M) and relative sensing
     "chain-pid": lambda mbs: _pid_on_chain(mbs, n=60, sensed=(40, 10), actuated=50, force=0.0),
+    # a dense mass matrix (a kinematic tree) on the sparse route
+    "radar-meshed-mast": lambda mbs: radar.build(mbs, mast_elements=20),
 }
 
 
@@ -428,3 +439,13 @@ def test_modes_near_a_shift_of_a_free_plate_end_the_band_below_its_rigid_modes(m
     assert_allclose(np.sort(np.abs(near.eigenvalues)), np.sort(np.abs(dense.eigenvalues[np.argsort(distance)[:4]])), rtol=1e-9)
     every = np.concatenate([dense.eigenvalues, dense.eigenvalues[dense.eigenvalues.imag != 0].conj()])
     assert near.band.count == np.count_nonzero(np.abs(every - sigma) < near.band.radius)
+
+
+def test_automatic_route_is_dense_where_a_node_holds_most_coordinates(mbs):
+    """Above SPARSE_ABOVE coordinates the automatic choice stays dense where one node holds them: a radar mast of 250
+    elements has 502 joint angles on one NodeGenericODE2, and its kinematic tree's mass matrix is full (dense 2.6 s +
+    11 s for 300 elements, sparse 83 s + 364 s before the local matrices were cut, 0.23 s + 8 s after at 100)."""
+    radar.build(mbs, mast_elements=250)
+    lin = exumodal.linearize(mbs)
+    assert lin.size == 502 > SPARSE_ABOVE and not lin.is_sparse
+    assert np.count_nonzero(lin.M) > DENSE_NODES * lin.size**2

@@ -30,6 +30,10 @@ from .system import CoordinateLabel, LinearizedSystem
 #: coordinates are the linearization's): a dense solve of all modes of 500 coordinates takes seconds,
 #: and the dense matrices' cost grows as n^2 in memory and n^3 in time
 SPARSE_ABOVE = 500
+#: ... unless its nodes' coordinate counts squared, summed, exceed this fraction of n^2: a node's coordinates are
+#: one body's (a kinematic tree's joint angles, a reduced flexible body's modes), its mass matrix a dense block
+#: (a radar mast of 300 elements, 602 joint angles on one node, took 11 s dense and 7 min sparse)
+DENSE_NODES = 0.1
 
 
 def relative_uncertainty(M, D, K, errors):
@@ -42,7 +46,7 @@ def relative_uncertainty(M, D, K, errors):
 #: how a NonEquilibriumWarning at rest ends: the advice in linearize's terms (the command line says it in its own)
 STATIC_ADVICE = "at='static' linearizes about the static equilibrium under the loads"
 
-__all__ = ["SPARSE_ABOVE", "CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
+__all__ = ["DENSE_NODES", "SPARSE_ABOVE", "CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
 
 
 def _first_order_objects(mbs):
@@ -51,13 +55,21 @@ def _first_order_objects(mbs):
     return [f"{i} ({mbs.GetObject(i)['name']})" for i in range(data.NumberOfObjects()) if len(data.GetObjectLTGODE1(i))]
 
 
+def _dense_nodes(mbs):
+    """Whether the nodes' coordinates form blocks that fill more than :data:`DENSE_NODES` of the n x n matrices."""
+    data = mbs.systemData
+    sizes = np.array([len(data.GetNodeLTGODE2(i)) for i in range(data.NumberOfNodes())], dtype=float)
+    return float(np.sum(sizes**2)) > DENSE_NODES * data.ODE2Size() ** 2
+
+
 def _sparse_route(mbs, sparse, independent):
     """Whether to assemble sparse: ``sparse`` as asked (refused where the linearization needs independent
-    coordinates or has first-order items, dense routes), or by size for ``None``."""
+    coordinates or has first-order items, dense routes), or by size and the nodes' blocks for ``None``."""
     rotations = has_rotation_nodes(mbs)
     first_order = bool(mbs.systemData.ODE1Size())
     if sparse is None:
-        return mbs.systemData.ODE2Size() > SPARSE_ABOVE and independent is None and not rotations and not first_order
+        size = mbs.systemData.ODE2Size()
+        return size > SPARSE_ABOVE and independent is None and not rotations and not first_order and not _dense_nodes(mbs)
     if sparse and (independent is not None or rotations):
         why = "independent= was given" if independent is not None else "the model has 3-D rigid-body rotation nodes, which are linearized as body-frame increments"
         raise ParameterError(
@@ -114,8 +126,11 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         Exudyn's dense system matrices. Default None: sparse above
         :data:`SPARSE_ABOVE` (500) coordinates where the linearization is in
         the model's coordinates (no 3-D rotation nodes, ``independent`` not
-        given, nonlinear constraints only at an equilibrium) and the model
-        has no first-order (ODE1) items, dense otherwise.
+        given, nonlinear constraints only at an equilibrium), the model
+        has no first-order (ODE1) items and its nodes are small (their
+        coordinate counts squared, summed, at most :data:`DENSE_NODES` of
+        n^2: a kinematic tree's joint angles on one node make its mass
+        matrix dense), dense otherwise.
 
     Returns
     -------

@@ -69,6 +69,18 @@ def _sparse(rows, columns, values, shape):
     return scipy.sparse.csr_array((values, (rows.astype(int), columns.astype(int))), shape=shape)
 
 
+#: local matrices up to this size are kept whole (cutting them costs more than scattering their zeros)
+_CUT_ABOVE = 16
+
+
+def _coupled(number, ltg, local):
+    """(number, the global coordinates the local matrix couples, the matrix in them), for matrices above ``_CUT_ABOVE``."""
+    if len(ltg) <= _CUT_ABOVE:
+        return number, ltg, local
+    used = np.flatnonzero(local.any(axis=0) | local.any(axis=1))
+    return number, ltg[used], local[np.ix_(used, used)]
+
+
 def _colouring(column_sets):
     """Groups of item positions whose column sets are disjoint (greedy, in order)."""
     colours_at = defaultdict(set)
@@ -179,9 +191,14 @@ class ObjectTable:
         return self.assembled(self.local_matrices(_ITEM.MassMatrix))
 
     def local_matrices(self, what):
-        """(object number, global coordinates, ``what`` matrix in them) of every object with coordinates that offers ``what``."""
+        """(object number, global coordinates, ``what`` matrix in them) of every object with coordinates that offers ``what``.
+
+        Each matrix is cut to the coordinates it couples (a row or column not all zero): an object on one
+        coordinate of a large node (a spring on one joint of a kinematic tree's ``NodeGenericODE2``) has the
+        whole node's coordinates, and its n x n matrix would otherwise be scattered (and kept) whole.
+        """
         key = int(what)
-        return [(int(index), ltg, self.compute(index, what)()) for index, ltg, offers in self.objects if key in offers and len(ltg)]
+        return [_coupled(int(index), ltg, self.compute(index, what)()) for index, ltg, offers in self.objects if key in offers and len(ltg)]
 
     def assembled(self, local_matrices):
         """The sum of :meth:`local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
