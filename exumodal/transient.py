@@ -343,8 +343,9 @@ def simulate(
     modal_at : sequence of float, optional
         Times [s] at which to linearize about the transient's state and solve
         the closed-loop modes (``TimeHistory.modes``; logged to Rerun: their
-        natural and damped frequencies under ``<entity>/modes`` and each
-        mode animated about that state under ``<entity>/mode_shapes``, on the
+        natural and damped frequencies under ``<entity>/modes`` and the
+        lowest twelve modes (``exumodal.rerun.modes.ANIMATED_MODES``)
+        animated about that state under ``<entity>/mode_shapes``, on the
         ``mode_phase`` timeline): how the modes change along a trajectory.
     settings : exudyn.SimulationSettings, optional
         Solver settings to start from (copied), e.g. Newton tolerances: a

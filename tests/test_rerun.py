@@ -18,7 +18,7 @@ from numpy.testing import assert_allclose
 import exumodal
 from exumodal.models import chain, flexible_arm, radar
 from exumodal.rerun import coordinate_names
-from exumodal.rerun.modes import FRACTION, PHASES
+from exumodal.rerun.modes import ANIMATED_MODES, FRACTION, PHASES
 from exumodal.rerun.scene import BEAM_SAMPLES
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -285,6 +285,32 @@ def test_mode_shapes_of_the_flexible_arm(mbs, tmp_path):
             length = mbs.GetObject(element)["length"]
             expected = [mbs.GetObjectOutputBody(element, exu.OutputVariableType.Position, [x, 0.0, 0.0], configuration=V) for x in np.linspace(-length / 2, length / 2, BEAM_SAMPLES)]
             assert_allclose(logged[phase][-1], expected, rtol=0, atol=FLOAT32)
+
+
+def animated_modes(path):
+    """The names ("mode3") of the animated modes under /modes of a Rerun file."""
+    return {entity.split("/")[2] for entity in rrd_entities(path) if entity.startswith("/modes/mode")}
+
+
+def test_log_modes_animates_the_lowest_twelve_unless_told(mbs, tmp_path):
+    """Each animated mode is a 3-D view and an entity per body (a radar mast of 100 elements logged 202 modes at three
+    times into a file the viewer could not open): by default the lowest twelve, and the table says how many are left
+    out; ``modes=`` animates any."""
+    chain.build(mbs, n=15, damping=0.2, controllers=[dict(sensor=0, kp=20.0, kd=1.0)])
+    result = exumodal.modal_analysis(mbs, at="static")
+    assert len(result) == 15
+    path = tmp_path / "modes.rrd"
+    assert len(exumodal.log_modes(result, mbs, path)) == ANIMATED_MODES == 12
+    assert rrd_verifies(path)
+    assert animated_modes(path) == {f"mode{number}" for number in range(1, 13)}
+    (text,) = rrd_components(path, "/modes/table", "TextDocument:text").values()
+    assert "| 12 | oscillatory |" in text[0] and "| 13 |" not in text[0]
+    assert "3 of the 15 modes are not animated" in text[0]
+    chosen = tmp_path / "chosen.rrd"
+    exumodal.log_modes(result, mbs, chosen, modes=[15])
+    assert animated_modes(chosen) == {"mode15"}
+    (text,) = rrd_components(chosen, "/modes/table", "TextDocument:text").values()
+    assert "14 of the 15 modes are not animated" in text[0]
 
 
 def test_modal_at_animates_the_modes_about_the_runs_state(mbs, tmp_path):

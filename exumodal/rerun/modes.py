@@ -28,6 +28,10 @@ FRACTION = 0.1
 #: the animation's phases [degrees]
 PHASES = np.arange(0, 360, 5)
 TIMELINE = "mode_phase"
+#: ``modes=None`` animates the lowest this many: each mode is a 3-D view and an entity per body, and a meshed
+#: model's hundreds made files Rerun's viewer cannot open (a radar mast of 100 elements, 202 modes at each of
+#: three times, 102 bodies: 254 000 chunks, "TooManyTables")
+ANIMATED_MODES = 12
 
 
 def _world_points(frames):
@@ -55,6 +59,7 @@ def _displacement_per_amplitude(scene, q0, shape):
 
 
 def _modes(owner, modes, count):
+    """``modes`` checked as mode numbers 1 ... ``count``, or all of them."""
     if modes is None:
         return list(range(1, count + 1))
     if isinstance(modes, (str, bytes)) or not hasattr(modes, "__iter__"):
@@ -76,12 +81,15 @@ def _table(result, numbers_, amplitudes):
             f"| {number} | {result.kinds[i]} | {result.natural_frequencies_hz[i]:.6g} | {result.damped_frequencies_hz[i]:.6g} | "
             f"{result.damping_ratios[i]:.4g} | {value.real:.6g} | {value.imag:.6g} | {shown} |"
         )
+    left_out = len(result) - len(numbers_)
+    if left_out:
+        rows.append(f"\n{left_out} of the {len(result)} modes are not animated: `exumodal.rerun.log_modes(result, mbs, rrd, modes=[...])` animates chosen ones.")
     return "\n".join(rows)
 
 
 def log_mode_shapes(stream, scene, result, entity, q0, modes=None, amplitude=None, owner="log_modes"):
     """Log animated modes of ``result`` about the coordinates ``q0`` into ``stream`` under ``entity``; see :func:`log_modes`."""
-    numbers_ = _modes(owner, modes, len(result))
+    numbers_ = _modes(owner, modes, len(result))[: ANIMATED_MODES if modes is None else None]
     log_view_coordinates(stream, entity, scene)
     scene.log_static(stream, f"{entity}/undeformed", ghost=True)
     scene.evaluate(q0[None, :]).send(stream, f"{entity}/undeformed", None)  # static: shown on every timeline
@@ -129,7 +137,9 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
         A file to write (complete when the function returns) or a stream to
         log into (the caller closes it).
     modes : sequence of int, optional
-        Mode numbers as in the modal table (1 = the lowest); default all.
+        Mode numbers as in the modal table (1 = the lowest); default the
+        lowest :data:`ANIMATED_MODES` (12; the table says how many are left
+        out).
     amplitude : float, optional
         The factor a of the shapes (scaled to a largest entry of 1); default
         such that the largest displacement is :data:`FRACTION` of the
