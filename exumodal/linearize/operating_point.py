@@ -290,7 +290,8 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
         return _evaluate_sparse(mbs, coordinates, velocities, time, include_controllers, check_loads, charts)
     with ExudynModel(mbs) as model:
         model.set_state(coordinates, velocities, time)
-        massless = massless_coordinates(model.mass_matrix()).any()
+        M = model.mass_matrix()  # M(q): the same in the evaluations below
+        massless = massless_coordinates(M).any()
     if not massless:  # Exudyn's solve fails on a singular mass matrix (and says so on the console)
         with initial_state(mbs, coordinates, velocities), quiet_console(mbs.systemData.ODE1Size()):
             accelerations, multipliers = _exudyn_accelerations(mbs, time)
@@ -312,7 +313,7 @@ def evaluate(mbs, coordinates, velocities, time, include_controllers=True, check
         K, D = K - K_controllers, D - D_controllers
     with ExudynModel(mbs) as model:
         model.set_state(coordinates, velocities, time)
-        M, G, forces = model.mass_matrix(), model.constraint_jacobian(), model.forces()
+        G, forces = model.constraint_jacobian(), model.forces()
         if massless:
             gamma = curvature(model, charts, coordinates, velocities) if G.shape[0] else np.zeros(0)
             force_rate = _force_rate(model, coordinates, velocities, time)
