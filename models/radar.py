@@ -22,10 +22,12 @@ The mast is a rigid body on rotational springs and dampers at its foot
 coordinates; likewise for torsion): a lumped model of its first bending
 mode in two planes (and of its torsion). With ``mast_elements=N`` the mast
 is a beam meshed into N rigid finite elements instead (``bend_x_i``,
-``bend_y_i``, ``torsion_i`` from the foot up; see :func:`build`). z is up; at azimuth 0 the elevation
-axis is the x axis and the dish's boresight points along +y; positive
-azimuth turns counterclockwise seen from above, positive elevation raises
-the boresight: boresight = (-sin az cos el, cos az cos el, sin el).
+``bend_y_i``, ``torsion_i`` from the foot up; see :func:`build`).
+
+z is up; at azimuth 0 the elevation axis is the x axis and the dish's
+boresight points along +y; positive azimuth turns counterclockwise seen from
+above, positive elevation raises the boresight: boresight = (-sin az cos el,
+cos az cos el, sin el).
 
 The dish is balanced (its centre of mass lies on the elevation axis, as
 real dishes are counterweighted) and the elevation axis intersects the
@@ -361,8 +363,8 @@ def build(
     # its elements, with EI = mast_stiffness H / 3 (the lumped mast's tip stiffness) and GJ = torsion_stiffness H
     bending_scale, torsion_scale = (1.0, 1.0) if mast_elements is None else (mast_elements / 3.0, float(mast_elements))
     tops = ((turntable_mass, turntable_com_height), (dish_mass, elevation_height))
+    critical = _buckling_stiffness(pieces, bending_scale, tops, gravity)
     for axis, stiffness in zip("xy", mast_stiffness):
-        critical = _buckling_stiffness(pieces, bending_scale, tops, gravity)
         if stiffness <= critical:
             raise ParameterError(
                 f"{owner}: mast_stiffness about {axis} must exceed the stiffness at which gravity buckles the mast, "

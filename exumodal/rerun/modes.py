@@ -83,7 +83,7 @@ def _table(result, numbers_, amplitudes):
         )
     left_out = len(result) - len(numbers_)
     if left_out:
-        rows.append(f"\n{left_out} of the {len(result)} modes are not animated: `exumodal.rerun.log_modes(result, mbs, rrd, modes=[...])` animates chosen ones.")
+        rows.append(f"\n{left_out} of the {len(result)} modes are not animated: `exumodal.log_modes(result, mbs, rrd, modes=[...])` animates chosen ones.")
     return "\n".join(rows)
 
 
