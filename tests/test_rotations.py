@@ -49,14 +49,22 @@ def test_physical_pendulum(mbs, node_type, turn, include_controllers):
     assert_allclose(result.eigenvalues, [1j * omega], rtol=1e-8)
 
 
-def double_pendulum_frequencies(lengths, side=0.02, density=1000.0, gravity=GRAVITY):
-    """omega of the compound double pendulum (module docstring), by scipy's symmetric eigen-solver."""
-    (l1, l2), area = lengths, side**2
-    m1, m2 = density * l1 * area, density * l2 * area
-    i1 = m1 * (l1**2 + side**2) / 12 + m1 * (l1 / 2) ** 2
-    i2 = m2 * (l2**2 + side**2) / 12 + m2 * (l2 / 2) ** 2
-    M = np.array([[i1 + m2 * l1**2, m2 * l1 * l2 / 2], [m2 * l1 * l2 / 2, i2]])
-    K = np.diag([gravity * (m1 * l1 / 2 + m2 * l1), gravity * m2 * l2 / 2])
+def compound_pendulum_frequencies(lengths, side=0.02, density=1000.0, gravity=GRAVITY):
+    """omega of bars hanging end to end from hinges (module docstring), by scipy's symmetric eigen-solver.
+
+    In the bars' absolute angles phi (small): bar i's centre of mass moves by a_i . phi, a_i = (l_1 ...
+    l_(i-1), l_i / 2, 0 ...), so M = sum m_i a_i a_i^T + diag(I_i) (I_i about its centre of mass), and
+    gravity lowers it by sum_(k<i) l_k phi_k^2 / 2 + l_i phi_i^2 / 4: K = diag(g (m_k l_k / 2 + l_k
+    sum_(i>k) m_i)). Two bars: the issue's matrices."""
+    lengths = np.asarray(lengths, dtype=float)
+    masses = density * lengths * side**2
+    moments = masses * (lengths**2 + side**2) / 12
+    M = np.diag(moments)
+    for i, (mass, length) in enumerate(zip(masses, lengths)):
+        a = np.concatenate([lengths[:i], [length / 2], np.zeros(len(lengths) - i - 1)])
+        M += mass * np.outer(a, a)
+    below = masses[::-1].cumsum()[::-1] - masses
+    K = np.diag(gravity * (masses * lengths / 2 + lengths * below))
     return np.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True))
 
 
@@ -83,7 +91,7 @@ def double_pendulum(mbs, node_type, turn, lengths=(1.0, 0.7), side=0.02, density
 @BODY_FRAMES
 @pytest.mark.parametrize("include_controllers", [True, False], ids=["closed-loop", "classical"])
 def test_compound_double_pendulum(mbs, node_type, turn, include_controllers):
-    expected = double_pendulum_frequencies((1.0, 0.7))
+    expected = compound_pendulum_frequencies((1.0, 0.7))
     assert_allclose(expected, [2.911903, 7.575315], rtol=1e-6)  # the issue's values
     double_pendulum(mbs, node_type, turn)
     result = exumodal.modal_analysis(mbs, include_controllers=include_controllers)

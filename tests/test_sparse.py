@@ -33,8 +33,10 @@ import exudyn_models  # noqa: E402
 import test_constraints  # noqa: E402
 import test_controllers  # noqa: E402
 import test_first_order  # noqa: E402
+import test_rotations  # noqa: E402
 import test_static  # noqa: E402
 from data import two_oscillators  # noqa: E402
+from rigid_bodies import TURNS, physical_pendulum, spinning_box  # noqa: E402
 from helpers import add_chain, assert_same_modes, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
 # a beam 1e9 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
@@ -317,15 +319,108 @@ def test_sparse_linearization_refuses_what_needs_independent_coordinates(mbs):
         exumodal.linearize(mbs, sparse=True, independent=["node0/q0"])
 
 
-def test_sparse_linearization_refuses_3d_rotations():
-    from rigid_bodies import physical_pendulum
+#: the rotation nodes the sparse route takes (the Lie-group rotation-vector node it refuses)
+SPARSE_ROTATIONS = pytest.mark.parametrize(
+    "node_type", [exu.NodeType.RotationEulerParameters, exu.NodeType.RotationRxyz], ids=["euler-parameters", "rxyz"]
+)
 
+
+@SPARSE_ROTATIONS
+@pytest.mark.parametrize("turn", ["aligned", "skew"])
+def test_rigid_bodies_at_an_equilibrium_are_linearized_sparse(node_type, turn):
+    """3-D rigid bodies at an equilibrium, in the model's coordinates (an Euler-parameter node's own equation
+    p^T p - 1 = 0 bordered with the joints'): test_rotations' physical pendulum and compound double pendulum against
+    their closed forms, in any body frame (seen 3e-12)."""
     container = exu.SystemContainer()
     mbs = container.AddSystem()
-    physical_pendulum(mbs, node_type=exu.NodeType.RotationEulerParameters, turn=np.eye(3))
+    _, omega = physical_pendulum(mbs, node_type=node_type, turn=TURNS[turn])
     mbs.Assemble()
-    with pytest.raises(exumodal.ParameterError, match="3-D rigid-body rotation nodes"):
+    lin = exumodal.linearize(mbs, sparse=True)
+    size = 7 if node_type == exu.NodeType.RotationEulerParameters else 6
+    assert lin.is_sparse and lin.is_equilibrium and lin.size == size and lin.constraint_jacobian.shape == (size - 1, size)
+    assert_allclose(exumodal.solve_modes(lin, solver="dense").eigenvalues, [1j * omega], rtol=1e-9)
+    mbs = container.AddSystem()
+    test_rotations.double_pendulum(mbs, node_type, TURNS[turn])
+    mbs.Assemble()
+    result = exumodal.solve_modes(exumodal.linearize(mbs, sparse=True), solver="dense")
+    assert_allclose(result.natural_frequencies, test_rotations.compound_pendulum_frequencies((1.0, 0.7)), rtol=1e-9)
+
+
+@SPARSE_ROTATIONS
+def test_a_long_chain_of_rigid_bars_against_the_closed_form(mbs, node_type):
+    """90 bars hinged end to end (Euler parameters: 630 coordinates, 540 constraints; Tait-Bryan angles: 540 and
+    450), sparse by default: the six lowest modes by Arnoldi against the compound pendulum's closed form (seen
+    4e-12). The dense route linearizes such a chain in body-frame increments of independent coordinates: 168 s
+    for 75 bars, 3.5e-5 from the closed form (within its error bounds)."""
+    lengths = np.linspace(1.0, 0.5, 90)
+    test_rotations.double_pendulum(mbs, node_type, TURNS["tilted"], lengths=lengths)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs)
+    assert lin.is_sparse and lin.size > SPARSE_ABOVE
+    result = exumodal.solve_modes(lin, n_modes=6)
+    assert_allclose(result.natural_frequencies, test_rotations.compound_pendulum_frequencies(lengths)[:6], rtol=1e-9)
+    assert "deflated Arnoldi" in result.band.check
+
+
+#: Exudyn's own test models with 3-D rigid bodies, at an equilibrium (linearize's keywords)
+EXUDYN_RIGID_BODIES = {
+    "hinged-bar-ep": (lambda mbs: exudyn_models.hinged_bar(mbs), dict()),
+    "hinged-bar-preloaded-rxyz": (lambda mbs: exudyn_models.hinged_bar(mbs, node_type=exu.NodeType.RotationRxyz, spring_offset=0.018, damping=0.05), dict(at="static")),
+    "mechanism-ep": (lambda mbs: exudyn_models.gravity_loaded_mechanism(mbs), dict(at="static")),
+    "mechanism-rxyz": (lambda mbs: exudyn_models.gravity_loaded_mechanism(mbs, node_type=exu.NodeType.RotationRxyz), dict(at="static")),
+    # a reduced flexible (CMS) body on its Euler-parameter reference node; its bearings' markers have no analytic
+    # Jacobian (ComputeItem says so): their LHS is differentiated
+    "cms-rotor": (lambda mbs: exudyn_models.cms_rotor(mbs, exudyn_models.rotor_disc_fem()), dict()),
+}
+
+
+@pytest.mark.parametrize("name", EXUDYN_RIGID_BODIES, ids=list(EXUDYN_RIGID_BODIES))
+def test_exudyn_rigid_body_models_sparse_and_dense(name):
+    """computeODE2AEeigenvaluesTest.py's hinged bar and mechanism, complexEigenvaluesTest.py's preloaded bar and
+    objectFFRFreducedOrderTest.py's rotor: the sparse route (the model's coordinates) and the dense one (body-frame
+    increments of independent coordinates) have the same modes (seen: 1e-14 to 5e-10, the dense route's error bounds
+    being the larger), rigid ones included."""
+    build, kwargs = EXUDYN_RIGID_BODIES[name]
+    results = []
+    for sparse in (False, True):
+        container = exu.SystemContainer()
+        mbs = container.AddSystem()
+        build(mbs)
+        mbs.Assemble()
+        lin = exumodal.linearize(mbs, sparse=sparse, **kwargs)
+        assert lin.is_sparse == sparse and lin.is_equilibrium
+        results.append(exumodal.solve_modes(lin, solver="dense"))
+    dense, sparse = results
+    assert sparse.kinds == dense.kinds
+    assert_allclose(sparse.eigenvalues, dense.eigenvalues, rtol=1e-9, atol=1e-9)
+
+
+def test_sparse_route_refuses_lie_group_nodes_and_rigid_bodies_off_an_equilibrium(monkeypatch):
+    """A Lie-group node's velocities are angular velocities, not its coordinates' rates, and away from an
+    equilibrium the modes depend on the coordinates (exumodal's are body-frame increments): sparse=True refuses
+    both, saying why; the automatic choice linearizes such a model dense (a spinning box beside 20 masses, with
+    the automatic choice's size lowered to 10 coordinates: 600 masses take a minute dense)."""
+    container = exu.SystemContainer()
+    mbs = container.AddSystem()
+    physical_pendulum(mbs, node_type=exu.NodeType.RotationRotationVector, turn=np.eye(3))
+    mbs.Assemble()
+    with pytest.raises(exumodal.ParameterError, match=r"the model has Lie-group rotation nodes \(RigidBodyRotVecLG\), whose velocities are angular velocities"):
         exumodal.linearize(mbs, sparse=True)
+    mbs = container.AddSystem()
+    spinning_box(mbs, node_type=exu.NodeType.RotationEulerParameters, turn=np.eye(3), axis=2)
+    chain.build(mbs, n=20, force=0.0)
+    mbs.Assemble()
+    with pytest.raises(exumodal.ParameterError, match="off an equilibrium a model with 3-D rigid bodies is linearized in their body-frame increments, a dense route"):
+        exumodal.linearize(mbs, sparse=True)
+    monkeypatch.setattr(sys.modules["exumodal.linearize"], "SPARSE_ABOVE", 10)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        lin = exumodal.linearize(mbs)
+    assert not lin.is_sparse and lin.size == 20 + 6  # the box in body-frame increments
+    mbs = container.AddSystem()
+    physical_pendulum(mbs, node_type=exu.NodeType.RotationEulerParameters, turn=np.eye(3))
+    chain.build(mbs, n=20, force=0.0)
+    mbs.Assemble()
+    assert exumodal.linearize(mbs).is_sparse  # at rest, at an equilibrium: the model's coordinates, sparse
 
 
 def test_first_order_items_are_linearized_dense(mbs):

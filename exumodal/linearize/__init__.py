@@ -22,7 +22,7 @@ import numpy as np
 from ..controllers import saturated_controllers
 from ..errors import ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
 from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order
-from .charts import NodeCharts, Partition, has_rotation_nodes, reduced_matrices
+from .charts import NodeCharts, Partition, has_lie_group_nodes, has_rotation_nodes, reduced_matrices
 from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state, with_first_order
 from .system import CoordinateLabel, LinearizedSystem
 
@@ -65,13 +65,17 @@ def _dense_nodes(mbs):
 def _sparse_route(mbs, sparse, independent):
     """Whether to assemble sparse: ``sparse`` as asked (refused where the linearization needs independent
     coordinates or has first-order items, dense routes), or by size and the nodes' blocks for ``None``."""
-    rotations = has_rotation_nodes(mbs)
+    lie_group = has_lie_group_nodes(mbs)
     first_order = bool(mbs.systemData.ODE1Size())
     if sparse is None:
         size = mbs.systemData.ODE2Size()
-        return size > SPARSE_ABOVE and independent is None and not rotations and not first_order and not _dense_nodes(mbs)
-    if sparse and (independent is not None or rotations):
-        why = "independent= was given" if independent is not None else "the model has 3-D rigid-body rotation nodes, which are linearized as body-frame increments"
+        return size > SPARSE_ABOVE and independent is None and not lie_group and not first_order and not _dense_nodes(mbs)
+    if sparse and (independent is not None or lie_group):
+        why = (
+            "independent= was given" if independent is not None
+            else "the model has Lie-group rotation nodes (RigidBodyRotVecLG), whose velocities are angular velocities, "
+            "not rates of their coordinates, and which are linearized as body-frame increments"
+        )
         raise ParameterError(
             f"linearize: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)"
         )
@@ -125,8 +129,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         n x n dense array; see :mod:`exumodal.linearize.sparse`); False: from
         Exudyn's dense system matrices. Default None: sparse above
         :data:`SPARSE_ABOVE` (500) coordinates where the linearization is in
-        the model's coordinates (no 3-D rotation nodes, ``independent`` not
-        given, nonlinear constraints only at an equilibrium), the model
+        the model's coordinates (no Lie-group rotation nodes, ``independent``
+        not given, 3-D rigid bodies and nonlinear constraints only at an
+        equilibrium; elsewhere dense after all), the model
         has no first-order (ODE1) items and its nodes are small (their
         coordinate counts squared, summed, at most :data:`DENSE_NODES` of
         n^2: a kinematic tree's joint angles on one node make its mass
@@ -186,9 +191,11 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     3-D rigid bodies whose constraints, if any, are linear (their null space
     is then exact); otherwise independent coordinates with
     every 3-D rigid body in increments of its body frame moving with the
-    operating point (also at an equilibrium, where this gives the same modes:
-    Exudyn's Lie-group rotation-vector node needs it). The system's state is
-    restored afterwards.
+    operating point (the dense route does so at an equilibrium too, where this
+    gives the same modes: Exudyn's Lie-group rotation-vector node needs it;
+    the sparse route writes Euler parameters, with their node's equation
+    p^T p - 1 = 0 among the constraints, and Tait-Bryan angles as they are,
+    at equilibria only). The system's state is restored afterwards.
 
     The sparse path differs from the dense one in two documented ways: a
     load user function is differentiated by every coordinate and velocity
@@ -206,13 +213,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     labels = coordinate_labels(mbs)
     residuals = equilibrium_residuals(state, charts.length)
     equilibrium = is_equilibrium(residuals)
-    if use_sparse and state.curved_constraints and not equilibrium:
+    rotations = has_rotation_nodes(mbs)
+    if use_sparse and (state.curved_constraints or rotations) and not equilibrium:
         if sparse:
+            what = "3-D rigid bodies is linearized in their body-frame increments" if rotations else "nonlinear constraints is linearized in independent coordinates"
             raise ParameterError(
-                "linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a model with "
-                "nonlinear constraints is linearized in independent coordinates, a dense route: linearize at an "
-                "equilibrium (at='static') or with sparse=False"
+                f"linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a model with {what}, "
+                "a dense route: linearize at an equilibrium (at='static') or with sparse=False"
             )
+        use_sparse = False
         state = evaluate(mbs, coordinates, velocities, time, include_controllers, charts=charts)
     common = dict(
         coordinates=coordinates,
@@ -224,7 +233,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     )
 
     # with linear constraints (a constant Jacobian) the null space is exact away from equilibria too
-    model_coordinates = independent is None and not has_rotation_nodes(mbs) and (equilibrium or not state.curved_constraints)
+    # (a sparse linearization with 3-D rigid bodies is at an equilibrium, where their model coordinates serve)
+    model_coordinates = independent is None and (use_sparse or not rotations) and (equilibrium or not state.curved_constraints)
     if state.first_order is not None:
         if not model_coordinates:
             raise ModelError(

@@ -20,6 +20,8 @@ from scipy.spatial.transform import Rotation
 
 #: Exudyn's rigid-body node types with 3-D rotation parameters, and the number of parameters
 ROTATION_NODE_TYPES = {"RigidBodyEP": 4, "RigidBodyRxyz": 3, "RigidBodyRotVecLG": 3}
+#: the rotation node types whose velocity coordinates are angular velocities, not rates of the coordinates
+LIE_GROUP_NODE_TYPES = {"RigidBodyRotVecLG"}
 
 
 def skew(vector):
@@ -55,7 +57,7 @@ class RotationParameters:
     def __init__(self, node_type):
         self.node_type = node_type
         self.size = ROTATION_NODE_TYPES[node_type]
-        self.lie_group = node_type == "RigidBodyRotVecLG"
+        self.lie_group = node_type in LIE_GROUP_NODE_TYPES
 
     def matrix(self, p):
         """The rotation matrix of parameters p."""

@@ -13,7 +13,9 @@ mapped by ``GetObjectLTGODE2`` (rows of G by ``GetObjectLTGAE``):
   object with user functions) is differentiated here, as Exudyn's own system
   Jacobian differentiates it;
 - G from ``ConstraintJacobian``, the stiffness of preloaded constraints
-  d(C_q^T lambda)/dq from differences of ``ReactionForces``;
+  d(C_q^T lambda)/dq from differences of ``ReactionForces``; an Euler-parameter
+  node's own equation p^T p - 1 = 0 (a node's, which ``ComputeItem`` does not
+  see) has the rows 2 p^T and the stiffness 2 lambda I;
 - d(M(q) a)/dq from differences of ``MassMatrix @ a``, only for the objects
   whose mass matrix changes with the coordinates;
 - loads, which are not items: by differences of their contribution
@@ -42,6 +44,8 @@ from ..errors import ModelError
 from .assembly import CURRENT, constraint_objects, user_function_loads, without_load_user_functions
 
 _ITEM = exu.ComputeItemType
+#: the item types whose absence the LHS's differences make up for
+_DIFFERENTIATED = frozenset({int(_ITEM.JacobianODE2), int(_ITEM.JacobianODE2_t)})
 # relative step of the fourth-order central differences: truncation (h / l)^4 for a nonlinearity on a
 # length scale l, round-off eps / h: about 1e-11 for l >= 1e-2 (m or rad)
 _STEP = 1e-5
@@ -79,6 +83,19 @@ def _coupled(number, ltg, local):
         return number, ltg, local
     used = np.flatnonzero(local.any(axis=0) | local.any(axis=1))
     return number, ltg[used], local[np.ix_(used, used)]
+
+
+def _euler_parameter_nodes(mbs):
+    """(algebraic equation, global coordinates of the four Euler parameters, their reference values) of every
+    ``RigidBodyEP`` node: its equation p^T p - 1 = 0 is the node's own, not an object's."""
+    data = mbs.systemData
+    nodes = []
+    for number in range(data.NumberOfNodes()):
+        node = mbs.GetNode(number)
+        if node["nodeType"] == "RigidBodyEP":
+            ltg = np.array(data.GetNodeLTGODE2(number), dtype=int)[3:]
+            nodes.append((int(data.GetNodeLTGAE(number)[0]), ltg, np.array(node["referenceCoordinates"], dtype=float)[3:]))
+    return nodes
 
 
 def _colouring(column_sets):
@@ -185,6 +202,7 @@ class ObjectTable:
             index = exu.ObjectIndex(number)
             self.objects.append((index, np.array(data.GetObjectLTGODE2(number), dtype=int), frozenset(map(int, mbs.ComputeItem(index)))))
         self.constraints = constraint_objects(mbs, [offers for _, _, offers in self.objects])
+        self.euler_parameters = _euler_parameter_nodes(mbs)
 
     def mass_matrix(self):
         """M(q), n x n, at the current state."""
@@ -198,7 +216,19 @@ class ObjectTable:
         whole node's coordinates, and its n x n matrix would otherwise be scattered (and kept) whole.
         """
         key = int(what)
-        return [_coupled(int(index), ltg, self.compute(index, what)()) for index, ltg, offers in self.objects if key in offers and len(ltg)]
+        matrices = []
+        for position, (index, ltg, offers) in enumerate(self.objects):
+            if key not in offers or not len(ltg):
+                continue
+            try:
+                matrices.append(_coupled(int(index), ltg, self.compute(index, what)()))
+            except exu.ExudynValueError:
+                # offered but not analytic here (a connector on a marker without its Jacobian's derivative, e.g. on
+                # a reduced flexible body's mesh nodes): its LHS is differentiated instead, as Exudyn's system Jacobian does
+                if key not in _DIFFERENTIATED:
+                    raise
+                self.objects[position] = (index, ltg, offers - {key})
+        return matrices
 
     def assembled(self, local_matrices):
         """The sum of :meth:`local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
@@ -333,6 +363,11 @@ class SparseAssembly:
             rows.append(np.repeat(ae, len(ltg)))
             columns.append(np.tile(ltg, len(ae)))
             values.append(local.ravel())
+        q = np.asarray(self.mbs.systemData.GetODE2Coordinates(CURRENT))
+        for ae, ltg, reference in self.table.euler_parameters:
+            rows.append(np.full(len(ltg), ae))
+            columns.append(ltg)
+            values.append(2.0 * (reference + q[ltg]))
         return _sparse(rows, columns, values, (m, self.n))
 
     def stiffness_and_damping(self):
@@ -361,9 +396,12 @@ class SparseAssembly:
 
     def constraint_stiffness(self, multipliers):
         """d(C_q^T lambda)/dq with lambda fixed: the stiffness of preloaded constraints (Exudyn's Jacobians leave it out)."""
-        self.mbs.systemData.SetAECoordinates(np.asarray(multipliers, dtype=float), CURRENT)
+        multipliers = np.asarray(multipliers, dtype=float)
+        self.mbs.systemData.SetAECoordinates(multipliers, CURRENT)
         items = self.table.items(_ITEM.ReactionForces)
-        return item_derivatives(self.model, items, "coordinates", (self.n, self.n))
+        normalizations = [(ltg, 2.0 * multipliers[ae] * np.ones(len(ltg))) for ae, ltg, _ in self.table.euler_parameters]
+        diagonal = _sparse([ltg for ltg, _ in normalizations], [ltg for ltg, _ in normalizations], [value for _, value in normalizations], (self.n, self.n))
+        return item_derivatives(self.model, items, "coordinates", (self.n, self.n)) + diagonal
 
     def inertia_stiffness(self, accelerations):
         """d(M(q) a)/dq with the accelerations a fixed, for the objects whose mass matrix changes with q."""
