@@ -26,6 +26,7 @@ from numpy.testing import assert_allclose
 import exumodal
 from exumodal.controllers import controllers_of
 from exumodal.linearize import DENSE_NODES, SPARSE_ABOVE
+from exumodal.linearize.operating_point import static_equilibrium
 from exumodal.models import chain, flexible_arm, one_dof, radar
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -41,6 +42,17 @@ from helpers import add_chain, assert_same_modes, chain_matrices, companion_eige
 
 # a beam 1e9 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
 STIFF_BEAM = dict(length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e9, GA=5e9)
+def _starting_static(mbs, build, **kwargs):
+    """``build(mbs, **kwargs)`` starting at its static equilibrium (Exudyn's static solver, dense)."""
+    build(mbs, **kwargs)
+    mbs.Assemble()
+    equilibrium, _ = static_equilibrium(mbs)
+    for node in range(mbs.systemData.NumberOfNodes()):
+        rows = list(mbs.systemData.GetNodeLTGODE2(node))
+        if rows:
+            mbs.SetNodeParameter(node, "initialCoordinates", equilibrium[rows].tolist())
+
+
 # the models of the test suite whose linearization is in the model's coordinates
 MODELS = {
     "one-dof": (lambda mbs: one_dof.build(mbs, k=100.0, c=7.2, kp=44.0, kd=4.8, force=10.0), dict(at="static")),
@@ -69,6 +81,20 @@ MODELS = {
     "radar-pid": (lambda mbs: radar.build(mbs, azimuth_ki=2e3, elevation_ki=1.5e3, derivative_filter=0.01), dict(at="static")),
     # 62 joint angles on one node: each foot spring's local matrix is cut to its own coordinate
     "radar-meshed-mast": (lambda mbs: radar.build(mbs, mast_elements=20, torsion_stiffness=5e5), dict(at="static")),
+    # 3-D rigid bodies at an equilibrium, in their own coordinates (an Euler-parameter node's p^T p - 1 = 0 among
+    # the constraints): computeODE2AEeigenvaluesTest.py's hinged bar and mechanism, complexEigenvaluesTest.py's
+    # preloaded bar, objectFFRFreducedOrderTest.py's rotor (a CMS body on its Euler-parameter reference node, whose
+    # bearings' markers have no analytic Jacobian: their LHS is differentiated) and a pendulum in a skew body frame
+    "hinged-bar-ep": (lambda mbs: exudyn_models.hinged_bar(mbs), dict()),
+    "hinged-bar-preloaded-rxyz": (
+        lambda mbs: exudyn_models.hinged_bar(mbs, node_type=exu.NodeType.RotationRxyz, spring_offset=0.018, damping=0.05), dict(at="static")
+    ),
+    "mechanism-ep": (lambda mbs: exudyn_models.gravity_loaded_mechanism(mbs), dict(at="static")),
+    # at one static equilibrium for both routes: the dense and the sparse static solver stop 1.7e-10 apart, where
+    # the accelerations left are 1e-8 and 1e-5 (both equilibria by the tolerance)
+    "mechanism-rxyz": (lambda mbs: _starting_static(mbs, exudyn_models.gravity_loaded_mechanism, node_type=exu.NodeType.RotationRxyz), dict()),
+    "cms-rotor": (lambda mbs: exudyn_models.cms_rotor(mbs, exudyn_models.rotor_disc_fem()), dict()),
+    "pendulum-ep-skew": (lambda mbs: physical_pendulum(mbs, node_type=exu.NodeType.RotationEulerParameters, turn=TURNS["skew"]), dict()),
     "two-oscillators": (lambda mbs: two_oscillators.build(mbs, k1=100.0, k2=120.0, coupling=5.0, damping=0.1), dict()),
     "tensioned-string": (lambda mbs: test_static.tensioned_string(mbs, **dict(test_static.STRING, n_elements=8)), dict(at="static")),
     # unstretched: off its equilibrium, its linear constraints keep the model's coordinates
@@ -129,7 +155,12 @@ def both_of_model(mbs, name, **kwargs):
 SAME_ENTRIES = 1e-10
 #: ... but Exudyn's dense export differentiates a kinematic tree numerically: the meshed mast's D at rest has
 #: velocity-term entries of 1.0e-10 ||D|| (exactly 0 in the per-item Jacobian: the gyroscopic terms are quadratic)
-SAME_ENTRIES_OF = {"radar-meshed-mast": 2e-10}
+SAME_ENTRIES_OF = {
+    "radar-meshed-mast": 2e-10,
+    # gravity's stiffness of a body frame turned off the principal axes, by differences on both routes: 1.5e-10 of
+    # the largest entry apart, within both routes' declared uncertainties (6e-10 and 1e-9)
+    "pendulum-ep-skew": 1e-9,
+}
 
 
 def assert_same_matrices(dense, sparse, tolerance=SAME_ENTRIES):
@@ -350,8 +381,8 @@ def test_rigid_bodies_at_an_equilibrium_are_linearized_sparse(node_type, turn):
 def test_a_long_chain_of_rigid_bars_against_the_closed_form(mbs, node_type):
     """90 bars hinged end to end (Euler parameters: 630 coordinates, 540 constraints; Tait-Bryan angles: 540 and
     450), sparse by default: the six lowest modes by Arnoldi against the compound pendulum's closed form (seen
-    4e-12). The dense route linearizes such a chain in body-frame increments of independent coordinates: 168 s
-    for 75 bars, 3.5e-5 from the closed form (within its error bounds)."""
+    4e-12). (In body-frame increments of independent coordinates, the dense route's convention away from
+    equilibria, 75 bars took 168 s to linearize and came out 3.5e-5 from the closed form, within its bounds.)"""
     lengths = np.linspace(1.0, 0.5, 90)
     test_rotations.double_pendulum(mbs, node_type, TURNS["tilted"], lengths=lengths)
     mbs.Assemble()
@@ -360,39 +391,6 @@ def test_a_long_chain_of_rigid_bars_against_the_closed_form(mbs, node_type):
     result = exumodal.solve_modes(lin, n_modes=6)
     assert_allclose(result.natural_frequencies, test_rotations.compound_pendulum_frequencies(lengths)[:6], rtol=1e-9)
     assert "deflated Arnoldi" in result.band.check
-
-
-#: Exudyn's own test models with 3-D rigid bodies, at an equilibrium (linearize's keywords)
-EXUDYN_RIGID_BODIES = {
-    "hinged-bar-ep": (lambda mbs: exudyn_models.hinged_bar(mbs), dict()),
-    "hinged-bar-preloaded-rxyz": (lambda mbs: exudyn_models.hinged_bar(mbs, node_type=exu.NodeType.RotationRxyz, spring_offset=0.018, damping=0.05), dict(at="static")),
-    "mechanism-ep": (lambda mbs: exudyn_models.gravity_loaded_mechanism(mbs), dict(at="static")),
-    "mechanism-rxyz": (lambda mbs: exudyn_models.gravity_loaded_mechanism(mbs, node_type=exu.NodeType.RotationRxyz), dict(at="static")),
-    # a reduced flexible (CMS) body on its Euler-parameter reference node; its bearings' markers have no analytic
-    # Jacobian (ComputeItem says so): their LHS is differentiated
-    "cms-rotor": (lambda mbs: exudyn_models.cms_rotor(mbs, exudyn_models.rotor_disc_fem()), dict()),
-}
-
-
-@pytest.mark.parametrize("name", EXUDYN_RIGID_BODIES, ids=list(EXUDYN_RIGID_BODIES))
-def test_exudyn_rigid_body_models_sparse_and_dense(name):
-    """computeODE2AEeigenvaluesTest.py's hinged bar and mechanism, complexEigenvaluesTest.py's preloaded bar and
-    objectFFRFreducedOrderTest.py's rotor: the sparse route (the model's coordinates) and the dense one (body-frame
-    increments of independent coordinates) have the same modes (seen: 1e-14 to 5e-10, the dense route's error bounds
-    being the larger), rigid ones included."""
-    build, kwargs = EXUDYN_RIGID_BODIES[name]
-    results = []
-    for sparse in (False, True):
-        container = exu.SystemContainer()
-        mbs = container.AddSystem()
-        build(mbs)
-        mbs.Assemble()
-        lin = exumodal.linearize(mbs, sparse=sparse, **kwargs)
-        assert lin.is_sparse == sparse and lin.is_equilibrium
-        results.append(exumodal.solve_modes(lin, solver="dense"))
-    dense, sparse = results
-    assert sparse.kinds == dense.kinds
-    assert_allclose(sparse.eigenvalues, dense.eigenvalues, rtol=1e-9, atol=1e-9)
 
 
 def test_sparse_route_refuses_lie_group_nodes_and_rigid_bodies_off_an_equilibrium(monkeypatch):

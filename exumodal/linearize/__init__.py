@@ -186,16 +186,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
 
     At an equilibrium the modes do not depend on the coordinates: the
     equations are written in the model's coordinates, with the constraints
-    in ``constraint_jacobian``. Away from it the frozen modes do, and
-    exumodal uses standard ones: the model's coordinates for a model without
-    3-D rigid bodies whose constraints, if any, are linear (their null space
-    is then exact); otherwise independent coordinates with
-    every 3-D rigid body in increments of its body frame moving with the
-    operating point (the dense route does so at an equilibrium too, where this
-    gives the same modes: Exudyn's Lie-group rotation-vector node needs it;
-    the sparse route writes Euler parameters, with their node's equation
-    p^T p - 1 = 0 among the constraints, and Tait-Bryan angles as they are,
-    at equilibria only). The system's state is restored afterwards.
+    in ``constraint_jacobian`` (Euler parameters with their node's equation
+    p^T p - 1 = 0 among them; a model with Exudyn's Lie-group rotation-vector
+    node, whose velocities are angular velocities, as away from it). Away
+    from it the frozen modes do, and exumodal uses standard ones: the
+    model's coordinates for a model without 3-D rigid bodies whose
+    constraints, if any, are linear (their null space is then exact);
+    otherwise independent coordinates with every 3-D rigid body in
+    increments of its body frame moving with the operating point. The
+    system's state is restored afterwards.
 
     The sparse path differs from the dense one in two documented ways: a
     load user function is differentiated by every coordinate and velocity
@@ -233,8 +232,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     )
 
     # with linear constraints (a constant Jacobian) the null space is exact away from equilibria too
-    # (a sparse linearization with 3-D rigid bodies is at an equilibrium, where their model coordinates serve)
-    model_coordinates = independent is None and (use_sparse or not rotations) and (equilibrium or not state.curved_constraints)
+    # at an equilibrium the model's coordinates serve 3-D rigid bodies too, but for a Lie-group node's
+    model_coordinates = independent is None and (not rotations or (equilibrium and not has_lie_group_nodes(mbs))) and (equilibrium or not state.curved_constraints)
     if state.first_order is not None:
         if not model_coordinates:
             raise ModelError(
