@@ -2,11 +2,13 @@
 
 Expected values: the dense path (Exudyn's dense system matrices, QZ) on the
 same models (every model of the suite that is linearized in the model's
-coordinates: the chain, arm, radar and Exudyn examples, PID and state-space
-controllers, relative sensing, saturation, the sweep tests' model), hand-assembled chain matrices, and the closed form of a
-fixed-free chain of n equal masses m and springs k (Meirovitch, "Elements of
-Vibration Analysis", Sec. 4.12; the chain is half of a fixed-fixed one of
-2n + 1 masses): omega_j = 2 sqrt(k / m) sin((2 j - 1) pi / (2 (2 n + 1))).
+coordinates: the chain, arm, radar (lumped and meshed) and Exudyn examples,
+3-D rigid bodies at equilibria, PID and state-space controllers, relative
+sensing, saturation, the sweep tests' model), hand-assembled chain matrices,
+the closed form of a fixed-free chain of n equal masses m and springs k
+(Meirovitch, "Elements of Vibration Analysis", Sec. 4.12; the chain is half
+of a fixed-fixed one of 2n + 1 masses): omega_j = 2 sqrt(k / m) sin((2 j - 1)
+pi / (2 (2 n + 1))), and the compound pendulum's (tests/test_rotations.py).
 """
 
 import contextlib
@@ -42,6 +44,8 @@ from helpers import add_chain, assert_same_modes, chain_matrices, companion_eige
 
 # a beam 1e9 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
 STIFF_BEAM = dict(length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e9, GA=5e9)
+
+
 def _starting_static(mbs, build, **kwargs):
     """``build(mbs, **kwargs)`` starting at its static equilibrium (Exudyn's static solver, dense)."""
     build(mbs, **kwargs)
