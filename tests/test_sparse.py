@@ -50,7 +50,7 @@ def _starting_static(mbs, build, **kwargs):
     """``build(mbs, **kwargs)`` starting at its static equilibrium (Exudyn's static solver, dense)."""
     build(mbs, **kwargs)
     mbs.Assemble()
-    equilibrium, _ = static_equilibrium(mbs)
+    equilibrium = static_equilibrium(mbs).coordinates
     for node in range(mbs.systemData.NumberOfNodes()):
         rows = list(mbs.systemData.GetNodeLTGODE2(node))
         if rows:

@@ -16,6 +16,8 @@
 """
 
 import math
+import sys
+import warnings
 
 import exudyn as exu
 import numpy as np
@@ -116,3 +118,41 @@ def test_static_equilibrium_with_a_massless_node(mbs):
     assert_allclose(lin.coordinates, [force * (1 / k1 + 1 / k2), force / k2], rtol=1e-10)
     result = exumodal.solve_modes(lin)
     assert_allclose(result.natural_frequencies, [math.sqrt(k1 * k2 / (k1 + k2) / m)], rtol=1e-12)  # static condensation
+
+
+@pytest.mark.parametrize("sparse", [False, True], ids=["dense", "sparse"])
+def test_static_linearization_reuses_the_searchs_last_evaluation(mbs, monkeypatch, sparse):
+    """at="static" linearizes with the static search's evaluation at the equilibrium it found (two evaluations of
+    the model for a chain that starts off its equilibrium, not three): the same matrices as a linearization at those
+    coordinates given explicitly; with controllers left out, or a load user function to check, it evaluates again."""
+    from exumodal.linearize import operating_point
+    from exumodal.models import chain
+
+    chain.build(mbs, n=6, force=2.0, controllers=[dict(sensor=5, kp=30.0, kd=1.5)])
+    mbs.Assemble()
+    calls = []
+    evaluate = operating_point.evaluate
+    monkeypatch.setattr(operating_point, "evaluate", lambda *args, **kwargs: calls.append(1) or evaluate(*args, **kwargs))
+    monkeypatch.setattr(sys.modules["exumodal.linearize"], "evaluate", operating_point.evaluate)
+    static = exumodal.linearize(mbs, at="static", sparse=sparse)
+    assert len(calls) == 2 and static.is_equilibrium
+    given = exumodal.linearize(mbs, at=(static.coordinates, static.velocities, static.time), sparse=sparse)
+    assert len(calls) == 3
+    for field in ("M", "D", "K"):
+        expected, actual = (getattr(lin, field) for lin in (given, static))
+        expected, actual = (A.toarray() if sparse else A for A in (expected, actual))
+        assert_allclose(actual, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+    exumodal.linearize(mbs, at="static", sparse=sparse, include_controllers=False)
+    assert len(calls) == 3 + 3
+    # a load user function on the first mass that depends on the last one, which Exudyn's dense Jacobian does not
+    # see: linearize's own evaluation checks it (and the dense route warns; the sparse route differentiates it)
+    masses = [i for i in range(mbs.systemData.NumberOfNodes()) if len(mbs.systemData.GetNodeLTGODE2(i))]
+    marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=masses[0], coordinate=0))
+    last = masses[-1]
+    mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=lambda mbs_, t, load: -3.0 * float(np.atleast_1d(mbs_.GetNodeOutput(last, exu.OutputVariableType.Coordinates))[0])))
+    mbs.Assemble()
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        exumodal.linearize(mbs, at="static", sparse=sparse)
+    assert len(calls) == 6 + 3
+    assert any(issubclass(warning.category, exumodal.ClosedLoopWarning) for warning in seen) == (not sparse)

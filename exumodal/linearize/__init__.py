@@ -21,7 +21,7 @@ import numpy as np
 
 from ..controllers import saturated_controllers
 from ..errors import ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
-from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order
+from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order, user_function_loads
 from .charts import NodeCharts, Partition, has_lie_group_nodes, has_rotation_nodes, reduced_matrices
 from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state, with_first_order
 from .system import CoordinateLabel, LinearizedSystem
@@ -205,10 +205,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     """
     assemble(mbs)
     use_sparse = _sparse_route(mbs, sparse, independent)
-    coordinates, velocities, time, first_order = requested_state(mbs, at, static_settings, use_sparse)
+    coordinates, velocities, time, first_order, static_state = requested_state(mbs, at, static_settings, use_sparse)
     charts = NodeCharts(mbs, coordinates, velocities)
-    with initial_first_order(mbs, first_order):
-        state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse, charts=charts)
+    # the static search's last evaluation is this one, but for its controllers (always in) and its check of load
+    # user functions (left out there)
+    if static_state is not None and include_controllers and not user_function_loads(mbs):
+        state = static_state
+    else:
+        with initial_first_order(mbs, first_order):
+            state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse, charts=charts)
     labels = coordinate_labels(mbs)
     residuals = equilibrium_residuals(state, charts.length)
     equilibrium = is_equilibrium(residuals)

@@ -83,25 +83,28 @@ class State(NamedTuple):
 
 
 def requested_state(mbs, at, static_settings=None, sparse=False):
-    """(coordinates, velocities, time, first-order coordinates) of ``at``: "initial", "static" or (coordinates, velocities[, time]).
+    """(coordinates, velocities, time, first-order coordinates, State) of ``at``: "initial", "static" or
+    (coordinates, velocities[, time]).
 
     The first-order (ODE1) coordinates are the initial ones, or follow the
-    ODE2 coordinates in ``at``'s coordinates.
+    ODE2 coordinates in ``at``'s coordinates. The :class:`State` is the
+    static search's evaluation at the equilibrium it found (``at="static"``),
+    None otherwise.
     """
     state = mbs.systemData
     n, n_first = state.ODE2Size(), state.ODE1Size()
     first_order = np.array(state.GetODE1Coordinates(INITIAL)) if n_first else np.zeros(0)
     if isinstance(at, str):
         if at == "initial":
-            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0, first_order
+            return np.array(state.GetODE2Coordinates(INITIAL)), np.array(state.GetODE2Coordinates_t(INITIAL)), 0.0, first_order, None
         if at == "static":
             if n_first:
                 raise ModelError(
                     "linearize: at='static' needs Exudyn's static solver, which does not solve first-order (ODE1) "
                     "coordinates: give the equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
                 )
-            coordinates, time = static_equilibrium(mbs, static_settings, sparse)
-            return coordinates, np.zeros(n), time, first_order
+            equilibrium = static_equilibrium(mbs, static_settings, sparse)
+            return equilibrium.coordinates, equilibrium.velocities, equilibrium.time, first_order, equilibrium
         raise ParameterError(f"linearize: at must be 'initial', 'static' or (coordinates, velocities[, time]), got {at!r}")
     try:
         coordinates, velocities, *rest = at
@@ -115,6 +118,7 @@ def requested_state(mbs, at, static_settings=None, sparse=False):
         np.array(frozen_array("linearize", "at velocities", velocities, (n,))),
         time,
         first_order,
+        None,
     )
 
 
@@ -446,11 +450,13 @@ def is_equilibrium(residuals):
 
 
 def static_equilibrium(mbs, settings=None, sparse=False):
-    """Coordinates of the static equilibrium under the model's loads, by Exudyn's static solver.
+    """The static equilibrium under the model's loads, by Exudyn's static solver.
 
-    Returns the coordinates and the time they are an equilibrium at: the end
-    of Exudyn's load steps, ``loadStepStart + loadStepDuration`` (1 s with
-    Exudyn's defaults), which matters for loads that are functions of time.
+    Returns the :class:`State` there (``evaluate``'s, without its check of
+    load user functions): its coordinates, and the time they are an
+    equilibrium at, the end of Exudyn's load steps, ``loadStepStart +
+    loadStepDuration`` (1 s with Exudyn's defaults), which matters for loads
+    that are functions of time.
     A system already in equilibrium there (by its residual forces) is taken
     as it is: Exudyn's static solver needs a regular Jacobian, which a hanging
     pendulum does not have. Otherwise the solver is run (again from its result
@@ -474,9 +480,10 @@ def static_equilibrium(mbs, settings=None, sparse=False):
     coordinates = np.array(mbs.systemData.GetODE2Coordinates(INITIAL))
     charts = NodeCharts(mbs, coordinates, np.zeros(n))  # at the initial coordinates; its length scale holds for all
     length = charts.length
-    residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse, charts=charts), length)
+    state = evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse, charts=charts)
+    residuals = equilibrium_residuals(state, length)
     if is_equilibrium(residuals):
-        return coordinates, time
+        return state
     for _ in range(2):
         with initial_state(mbs, coordinates, np.zeros(n)):
             try:
@@ -490,9 +497,10 @@ def static_equilibrium(mbs, settings=None, sparse=False):
                     "pass static_settings= (e.g. load steps, staticSolver.newton tolerances)"
                 )
             coordinates = np.array(mbs.systemData.GetODE2Coordinates(CURRENT))
-        residuals = equilibrium_residuals(evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse), length)
+        state = evaluate(mbs, coordinates, np.zeros(n), time, check_loads=False, sparse=sparse)
+        residuals = equilibrium_residuals(state, length)
         if is_equilibrium(residuals):
-            return coordinates, time
+            return state
     raise ModelError(
         f"linearize: Exudyn's static solver stopped at a state whose unbalanced force is {residuals[0]:.1e} of the "
         f"force scale ||K|| L (an equilibrium has < {EQUILIBRIUM_TOLERANCE:g}); pass static_settings= with tighter "
