@@ -538,12 +538,12 @@ def _link_graphics(joints, pieces, elevation_height, dish_mass, dish_inertia):
             graphics.Cylinder(pAxis=[-(radius + 0.05), 0.0, 0.0], vAxis=[2 * radius + 0.1, 0.0, 0.0], radius=0.08, color=dark, nTiles=12),
         ],
     )
-    mast = iter(pieces)
+    mast = enumerate(pieces)
     link_graphics = []
     for _, axis, _, _, _ in joints:
         if axis == "bend_y":
-            height, length, _, _ = next(mast)
-            foot = height if len(link_graphics) < 3 else 0.0  # the first piece (after at most two massless frames)
+            number, (height, length, _, _) = next(mast)
+            foot = height if number == 0 else 0.0
             link_graphics.append([graphics.Cylinder(pAxis=[0.0, 0.0, -foot], vAxis=[0.0, 0.0, length + foot], radius=0.3, color=grey, nTiles=24)])
         else:
             link_graphics.append(parts.get(axis, []))

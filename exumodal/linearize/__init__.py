@@ -22,8 +22,9 @@ import numpy as np
 from ..controllers import saturated_controllers
 from ..errors import ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
 from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order, user_function_loads
-from .charts import NodeCharts, Partition, has_lie_group_nodes, has_rotation_nodes, reduced_matrices
+from .charts import NodeCharts, Partition, reduced_matrices, rotation_node_types
 from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state, with_first_order
+from .rotations import LIE_GROUP_NODE_TYPES
 from .system import CoordinateLabel, LinearizedSystem
 
 #: ``linearize(sparse=None)`` assembles sparse matrices above this many coordinates (where the model's
@@ -62,10 +63,10 @@ def _dense_nodes(mbs):
     return float(np.sum(sizes**2)) > DENSE_NODES * data.ODE2Size() ** 2
 
 
-def _sparse_route(mbs, sparse, independent):
+def _sparse_route(mbs, sparse, independent, lie_group):
     """Whether to assemble sparse: ``sparse`` as asked (refused where the linearization needs independent
-    coordinates or has first-order items, dense routes), or by size and the nodes' blocks for ``None``."""
-    lie_group = has_lie_group_nodes(mbs)
+    coordinates, has Lie-group nodes (``lie_group``) or first-order items, dense routes), or by size and the nodes'
+    blocks for ``None``."""
     first_order = bool(mbs.systemData.ODE1Size())
     if sparse is None:
         size = mbs.systemData.ODE2Size()
@@ -204,7 +205,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     of their restriction to the constraints' null space.
     """
     assemble(mbs)
-    use_sparse = _sparse_route(mbs, sparse, independent)
+    rotations = rotation_node_types(mbs)
+    lie_group = bool(rotations & LIE_GROUP_NODE_TYPES)
+    use_sparse = _sparse_route(mbs, sparse, independent, lie_group)
     coordinates, velocities, time, first_order, static_state = requested_state(mbs, at, static_settings, use_sparse)
     charts = NodeCharts(mbs, coordinates, velocities)
     # the static search's last evaluation is this one, but for its controllers (always in) and its check of load
@@ -217,7 +220,6 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     labels = coordinate_labels(mbs)
     residuals = equilibrium_residuals(state, charts.length)
     equilibrium = is_equilibrium(residuals)
-    rotations = has_rotation_nodes(mbs)
     if use_sparse and (state.curved_constraints or rotations) and not equilibrium:
         if sparse:
             what = "3-D rigid bodies is linearized in their body-frame increments" if rotations else "nonlinear constraints is linearized in independent coordinates"
@@ -238,7 +240,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
 
     # with linear constraints (a constant Jacobian) the null space is exact away from equilibria too
     # at an equilibrium the model's coordinates serve 3-D rigid bodies too, but for a Lie-group node's
-    model_coordinates = independent is None and (not rotations or (equilibrium and not has_lie_group_nodes(mbs))) and (equilibrium or not state.curved_constraints)
+    model_coordinates = independent is None and (not rotations or (equilibrium and not lie_group)) and (equilibrium or not state.curved_constraints)
     if state.first_order is not None:
         if not model_coordinates:
             raise ModelError(

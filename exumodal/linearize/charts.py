@@ -31,7 +31,7 @@ import scipy.linalg
 
 from ..errors import InputTypeError, ModelError, ParameterError
 from .assembly import REFERENCE, coordinate_labels
-from .rotations import LIE_GROUP_NODE_TYPES, ROTATION_NODE_TYPES, RotationParameters, exp_map, right_jacobian, skew
+from .rotations import ROTATION_NODE_TYPES, RotationParameters, exp_map, right_jacobian, skew
 from .system import CoordinateLabel
 
 _AXES = ("rx", "ry", "rz")
@@ -47,14 +47,9 @@ _RANK = 1e-10
 _NEWTON_ITERATIONS = 20
 
 
-def has_rotation_nodes(mbs):
-    """True if the system has a 3-D rigid-body node with rotation parameters."""
-    return any(mbs.GetNode(i)["nodeType"] in ROTATION_NODE_TYPES for i in range(mbs.systemData.NumberOfNodes()))
-
-
-def has_lie_group_nodes(mbs):
-    """True if the system has a Lie-group rigid-body node (its velocities are angular velocities)."""
-    return any(mbs.GetNode(i)["nodeType"] in LIE_GROUP_NODE_TYPES for i in range(mbs.systemData.NumberOfNodes()))
+def rotation_node_types(mbs):
+    """The types of the system's 3-D rigid-body nodes with rotation parameters (``ROTATION_NODE_TYPES`` keys)."""
+    return {mbs.GetNode(i)["nodeType"] for i in range(mbs.systemData.NumberOfNodes())} & ROTATION_NODE_TYPES.keys()
 
 
 def _derivative(function, size, step):

@@ -399,9 +399,9 @@ class SparseAssembly:
         multipliers = np.asarray(multipliers, dtype=float)
         self.mbs.systemData.SetAECoordinates(multipliers, CURRENT)
         items = self.table.items(_ITEM.ReactionForces)
-        normalizations = [(ltg, 2.0 * multipliers[ae] * np.ones(len(ltg))) for ae, ltg, _ in self.table.euler_parameters]
-        diagonal = _sparse([ltg for ltg, _ in normalizations], [ltg for ltg, _ in normalizations], [value for _, value in normalizations], (self.n, self.n))
-        return item_derivatives(self.model, items, "coordinates", (self.n, self.n)) + diagonal
+        ltgs = [ltg for _, ltg, _ in self.table.euler_parameters]
+        normalizations = _sparse(ltgs, ltgs, [np.full(len(ltg), 2.0 * multipliers[ae]) for ae, ltg, _ in self.table.euler_parameters], (self.n, self.n))
+        return item_derivatives(self.model, items, "coordinates", (self.n, self.n)) + normalizations
 
     def inertia_stiffness(self, accelerations):
         """d(M(q) a)/dq with the accelerations a fixed, for the objects whose mass matrix changes with q."""
