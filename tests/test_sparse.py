@@ -173,7 +173,10 @@ def assert_same_matrices(dense, sparse, tolerance=SAME_ENTRIES):
     for field in ("M", "D", "K", "constraint_jacobian"):
         expected, actual = getattr(dense, field), getattr(sparse, field).toarray()
         assert_allclose(actual, expected, rtol=0, atol=tolerance * max(np.abs(expected).max(initial=0.0), 1.0), err_msg=field)
-    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-12)
+    # at an equilibrium the accelerations are the static solver's residual (1e-7 m/s^2 on the Rxyz mechanism, whose
+    # routes differ there by 3.7e-12): round-off of the model's acceleration scale max|K| / max|M| times 1 m (2e5 there)
+    scale = np.abs(dense.K).max(initial=0.0) / max(np.abs(dense.M).max(initial=0.0), np.finfo(float).tiny)
+    assert_allclose(sparse.accelerations, dense.accelerations, rtol=1e-10, atol=1e-14 * max(scale, 1.0))
     assert sparse.labels == dense.labels
 
 
@@ -457,20 +460,24 @@ def test_far_modes_keep_their_own_eigenvalues(mbs):
 
 
 def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs):
-    """The flexible arm with 2000 elements (12 003 coordinates, P(0)'s condition near 1e14): two of the Arnoldi
-    estimates are zero within their error bounds. 15 modes lie below them: they are returned, the band ends below the
-    two (it says so) and holds only modes, and the lowest eight are those of a coarse mesh (40 elements, the dense
-    solver) within both results' error bounds."""
+    """The flexible arm with 2000 elements (12 003 coordinates, P(0)'s condition near 1e14): Arnoldi's estimates
+    beyond the lowest modes are poor (one 1200 1/s from any eigenvalue), and polishing draws some onto modes already
+    found (copies, which keep their estimates: zero within their error bounds). The six modes asked for lie below
+    them: they are returned, the band ends below those estimates (it says so) and holds only modes, none twice, and
+    they are those of a coarse mesh (40 elements, the dense solver) within both results' error bounds. Where the
+    poor estimates fall depends on the rounding of BLAS and SuperLU (15 modes lay below them on one machine, 6 on an
+    AMD EPYC with OpenBLAS 0.3.31, where 12 and 15 are refused)."""
     parameters = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "flexible_arm.py"))["PARAMETERS"]
     flexible_arm.build(mbs, n_elements=2000, **parameters)
-    fine = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=15)
-    assert "it ends below 2 estimate(s) zero within their error bounds" in fine.band.check
+    fine = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=6)
+    assert "estimate(s) zero within their error bounds" in fine.band.check
     assert np.all(np.abs(fine.eigenvalues) < fine.band.radius) and "rigid" not in fine.kinds
+    assert np.all(np.diff(np.abs(fine.eigenvalues)) > 1e-3 * np.abs(fine.eigenvalues[1:]))  # no mode twice
     container = exu.SystemContainer()
     coarse_model = container.AddSystem()
     flexible_arm.build(coarse_model, n_elements=40, **parameters)
-    coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=8)
-    assert np.all(np.abs(fine.eigenvalues[:8] - coarse.eigenvalues) <= fine.error_bounds[:8] + coarse.error_bounds)
+    coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=6)
+    assert np.all(np.abs(fine.eigenvalues - coarse.eigenvalues) <= fine.error_bounds + coarse.error_bounds)
 
 
 def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):

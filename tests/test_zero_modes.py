@@ -36,7 +36,10 @@ def test_slightly_negative_gain_on_a_free_rotation_is_unstable(mbs):
     inertia = arm["hub_inertia"] + arm["rhoA"] * arm["length"] ** 3 / 3
     assert_allclose(growing, [math.sqrt(0.001 / inertia)], rtol=1e-3)  # 0.0984 1/s
     root = newton(lambda s: characteristic(s, **arm, kp=-0.001), complex(growing[0]), tol=1e-14)
-    assert_allclose(growing, [root.real], rtol=1e-4)
+    # the mode's relative condition number is 1.9e13 (kp = -0.001 against the beam's stiffness), its error bound 12 % of
+    # it; QZ's rounding left 2e-5 on one machine and 1.1e-4 on another (AMD EPYC, OpenBLAS 0.3.31), the mesh 2e-5
+    assert abs(growing[0] - root.real) <= result.error_bounds[[kind == "unstable" for kind in result.kinds]][0]
+    assert_allclose(growing, [root.real], rtol=3e-4)
     assert "rigid" not in result.kinds
 
 

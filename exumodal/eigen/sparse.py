@@ -76,10 +76,15 @@ _SYMMETRIC = 1e-12
 _REFINEMENTS = 2
 # a mode whose backward error stays above this after refinement gets inverse iteration with its own LU of P(lambda)
 _POLISHED = 1e-14
-# at most this many steps of inverse iteration with each of at most this many LUs of a mode's own
-_POLISH_STEPS, _POLISH_FACTORIZATIONS = 4, 2
+# at most this many steps of inverse iteration with each of at most this many LUs of a mode's own (a poor Arnoldi
+# estimate of a 12 003-coordinate arm's fourth mode, 90 1/s from its eigenvalue, needed four: after two it stood
+# 30 1/s off with a backward error of 3e-11, after four at 7e-18)
+_POLISH_STEPS, _POLISH_FACTORIZATIONS = 4, 4
 # a polished eigenvalue this close (relative) to another mode's is its copy
 _COPY = 1e-8
+# ... and one this close (relative) with an eigenvector this parallel (1 - |cos|): a poor Arnoldi estimate polished
+# onto the 12 003-coordinate arm's 104 1/s mode stopped 2e-6 from it (backward error 4e-14), the same shape
+_NEAR, _PARALLEL = 1e-4, 1e-6
 
 
 class BorderedPencil:
@@ -468,10 +473,18 @@ def _polished(bordered, factorization, lam, X, Y, errors):
             if errors[j] <= _POLISHED:
                 break
     for j in sorted(before, key=lambda j: -abs(lam[j] - start[j])):  # of two copies the one that moved less stays
-        copy = np.abs(np.delete(lam, j) - lam[j]) <= _COPY * abs(lam[j])
-        if abs(lam[j] - start[j]) >= reach[j] and copy.any():
+        if abs(lam[j] - start[j]) >= reach[j] and _copies(lam, X, j).any():
             lam[j], X[:, j], Y[:, j], errors[j] = before[j]
     return lam, X, Y
+
+
+def _copies(lam, X, j):
+    """Which other modes mode j is a copy of: the same eigenvalue (to :data:`_COPY`), or one near it
+    (:data:`_NEAR`) with the same eigenvector (to :data:`_PARALLEL`), as a copy that has not converged all the way has."""
+    others = np.delete(np.arange(len(lam)), j)
+    distance = np.abs(lam[others] - lam[j])
+    cosine = np.abs(X[:, others].conj().T @ X[:, j]) / (np.linalg.norm(X[:, others], axis=0) * np.linalg.norm(X[:, j]))
+    return (distance <= _COPY * abs(lam[j])) | ((distance <= _NEAR * abs(lam[j])) & (cosine >= 1.0 - _PARALLEL))
 
 
 def constraint_residuals(G, x):
