@@ -528,6 +528,24 @@ def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
     assert_allclose(polished, lam, rtol=0, atol=1e-15)
 
 
+@pytest.mark.parametrize(
+    "lam, vectors, expected",
+    [
+        ([2j, 2j * (1 + 2e-6), 3j], [[1, 0, 0], [1, 0, 0], [0, 1, 0]], [True, False]),  # near, same shape: a copy
+        ([2j, 2j * (1 + 2e-6), 3j], [[1, 0, 0], [0, 1, 0], [0, 0, 1]], [False, False]),  # near, another shape: a mode
+        ([2j, 2j * (1 + 2e-3), 3j], [[1, 0, 0], [1, 0, 0], [0, 1, 0]], [False, False]),  # same shape, 2e-3 away
+        ([2j, -2j, 3j], [[1, 0, 0], [1, 0, 0], [0, 1, 0]], [False, False]),  # a conjugate pair of a real shape
+        ([2j, 2j, 3j], [[1, 0, 0], [0, 1, 0], [0, 0, 1]], [True, False]),  # the same eigenvalue
+    ],
+    ids=["near-same-shape", "near-other-shape", "far-same-shape", "conjugate-pair", "same-eigenvalue"],
+)
+def test_a_copy_is_the_same_eigenvalue_or_a_near_one_with_the_same_shape(lam, vectors, expected):
+    """The copy rule of polishing (exumodal.eigen.sparse._copies) on hand-made modes: mode 1 against modes 0 and 2."""
+    from exumodal.eigen.sparse import _copies
+
+    assert _copies(np.array(lam), np.array(vectors, dtype=complex).T, 1).tolist() == expected
+
+
 def test_modes_near_a_shift_of_a_free_plate_end_the_band_below_its_rigid_modes(mbs):
     """Exudyn's free ANCF thin plate (tests/exudyn_models.py, 4 x 4 elements), the 4 modes nearest 50 Hz: Arnoldi
     also finds the rigid-body modes, which are zero within their error bounds and end the band at |0 - sigma|. The
