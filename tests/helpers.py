@@ -1,6 +1,7 @@
 """Independent references for the tests: hand-assembled matrices and a dense numpy eigen-solve."""
 
 import numpy as np
+from numpy.testing import assert_allclose
 from pytest import approx
 
 
@@ -127,11 +128,16 @@ def rrd_components(path, entity, component):
     return rows
 
 
-def assert_same_modes(actual, expected):
-    """Eigenvalues to 1e-10 relative, or within both results' error bounds where an eigenvalue is worse conditioned
-    than that (the arm's lowest modes: condition numbers up to 1e11); the same kinds; shapes equal up to scale."""
-    tolerance = np.maximum(1e-10 * np.abs(expected.eigenvalues), actual.error_bounds + expected.error_bounds)
-    assert np.all(np.abs(actual.eigenvalues - expected.eigenvalues) <= tolerance)
+def assert_same_modes(actual, expected, rtol=1e-10):
+    """Two solves of one system agree: eigenvalues to ``rtol`` relative, the same kinds, shapes equal up to scale.
+
+    ``rtol`` is the caller's stated tolerance: 1e-10 for well-conditioned modes, more where a mode is ill-conditioned
+    (the flexible arm's lowest has a relative condition number of 1e10: a backward-stable solve is only about
+    1e10 eps = 2e-6 accurate there), never the results' own error bounds, which could be wrong. What the bounds
+    promise is checked separately: each result lies within its bound of the exact eigenvalue, so the two differ by at
+    most the sum of their bounds."""
+    assert_allclose(actual.eigenvalues, expected.eigenvalues, rtol=rtol, atol=0)
+    assert np.all(np.abs(actual.eigenvalues - expected.eigenvalues) <= actual.error_bounds + expected.error_bounds)
     assert actual.kinds == expected.kinds
     for shape, reference in zip(actual.shapes.T, expected.shapes.T):
         mac = abs(np.vdot(reference, shape)) / (np.linalg.norm(reference) * np.linalg.norm(shape))

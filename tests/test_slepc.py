@@ -53,6 +53,12 @@ MODELS = {
 }
 
 
+#: relative agreement of the solvers where the lowest mode's conditioning allows less than 1e-10: about 4 kappa eps
+#: (kappa its relative condition number), as tests/test_sparse.py's SOLVER_AGREEMENT for the same two arms, where
+#: Arnoldi and the dense solver were seen 8.9e-7 and 1.0e-7 apart
+AGREEMENT = {"arm-hub": 1e-5, "arm-tip-sensed": 5e-6}
+
+
 @pytest.mark.parametrize("name", MODELS, ids=list(MODELS))
 def test_slepc_agrees_with_arnoldi_and_dense(slepc, mbs, name):
     MODELS[name](mbs)
@@ -60,10 +66,11 @@ def test_slepc_agrees_with_arnoldi_and_dense(slepc, mbs, name):
     lin = exumodal.linearize(mbs, sparse=True)
     result = exumodal.solve_modes(lin, n_modes=6, solver="slepc")
     arnoldi = exumodal.solve_modes(lin, n_modes=6, solver="arnoldi")
-    assert_same_modes(result, arnoldi)
+    rtol = AGREEMENT.get(name, 1e-10)
+    assert_same_modes(result, arnoldi, rtol=rtol)
     # condition numbers need the left eigenvectors, which the two solvers get from different runs
     assert_allclose(result.condition_numbers, arnoldi.condition_numbers, rtol=1e-6)
-    assert_same_modes(result, exumodal.solve_modes(lin.to_dense(), n_modes=6))
+    assert_same_modes(result, exumodal.solve_modes(lin.to_dense(), n_modes=6), rtol=rtol)
     assert np.all(result.backward_errors < 1e-12)
     assert "TOAR run on the transposed problem" in result.table()
     assert result.band.count >= 12

@@ -221,17 +221,28 @@ SOLVER_MODELS = {
 }
 
 
+#: how closely the two solvers' eigenvalues agree (relative), where 1e-10 is more than the lowest mode's conditioning
+#: allows: about 4 kappa eps (kappa its relative condition number: a backward-stable solve with a backward error of a
+#: few eps is accurate to that, whichever solver), rounded up, and at least 10x the difference seen here
+SOLVER_AGREEMENT = {
+    "chain-pid": 2e-9,  # kappa 1.7e6: kappa eps = 3.8e-10; seen 1.0e-11
+    "arm-hub": 1e-5,  # kappa 1.1e10: 2.4e-6; seen 8.9e-7
+    "arm-tip-sensed": 5e-6,  # kappa 3.9e9: 8.7e-7; seen 1.0e-7
+    "arm-clamped": 2e-6,  # kappa 1.3e9: 2.9e-7; seen 8.3e-9
+}
+
+
 @pytest.mark.parametrize("name", SOLVER_MODELS, ids=list(SOLVER_MODELS))
 def test_sparse_solver_agrees_with_the_dense_one(mbs, name):
-    """Eigenvalues to 1e-10 relative, or within both solvers' error bounds where an eigenvalue is worse conditioned
-    than that; shapes equal up to scale; the same kinds."""
+    """Eigenvalues to 1e-10 relative, or to SOLVER_AGREEMENT where the lowest mode is worse conditioned than that
+    (both within their error bounds of each other too); shapes equal up to scale; the same kinds."""
     SOLVER_MODELS[name](mbs)
     mbs.Assemble()
     lin = exumodal.linearize(mbs, sparse=True)
     n_modes = 6
     dense = exumodal.solve_modes(lin.to_dense(), n_modes=n_modes)
     sparse = exumodal.solve_modes(lin, n_modes=n_modes, solver="arnoldi")
-    assert_same_modes(sparse, dense)
+    assert_same_modes(sparse, dense, rtol=SOLVER_AGREEMENT.get(name, 1e-10))
     assert sparse.band is not None and dense.band is None
     assert "deflated Arnoldi" in sparse.table()
     if dense.controller_participation is not None:
