@@ -454,11 +454,19 @@ def test_first_order_items_are_linearized_dense(mbs):
     assert_allclose(lin.K[first_order[0], first_order[0]], 1.0 / test_first_order.TAU, rtol=1e-9)
 
 
+#: the flexible arm's six lowest eigenvalues on a fine mesh (1000 or 2000 elements, Arnoldi) against a coarse one (40,
+#: dense), relative: the coarse mesh's discretization error (3.2e-5 at the sixth mode, the same against 100 to 2000
+#: elements) plus the fine mesh's round-off, which its lowest mode's relative condition number (1e13 at 1000 elements,
+#: 4e13 at 2000) makes up to kappa eps = 2e-3 and 8e-3 (seen 4.5e-5 and 1.8e-4). Not the modes' error bounds: they
+#: bound the solver's error, not the meshes' difference. A copy of a neighbouring mode would be 59 % or more off.
+COARSE_MESH_AGREEMENT = 1e-2
+
+
 def test_far_modes_keep_their_own_eigenvalues(mbs):
     """The flexible arm of examples/flexible_arm.py with 1000 elements (6003 coordinates, condition numbers near
     1e13): refining the modes far from the shift once turned four of its six lowest into copies of the lowest, each
-    with a smaller backward error. They are the six modes of a coarse mesh (40 elements, the dense solver) within
-    both results' error bounds."""
+    with a smaller backward error. They are the six modes of a coarse mesh (40 elements, the dense solver) to
+    COARSE_MESH_AGREEMENT."""
     parameters = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "flexible_arm.py"))["PARAMETERS"]
     flexible_arm.build(mbs, n_elements=1000, **parameters)
     fine = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=6)
@@ -467,7 +475,7 @@ def test_far_modes_keep_their_own_eigenvalues(mbs):
     flexible_arm.build(coarse_model, n_elements=40, **parameters)
     coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=6)
     assert fine.band is not None and coarse.band is None
-    assert np.all(np.abs(fine.eigenvalues - coarse.eigenvalues) <= fine.error_bounds + coarse.error_bounds)
+    assert_allclose(fine.eigenvalues, coarse.eigenvalues, rtol=COARSE_MESH_AGREEMENT, atol=0)
 
 
 def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs):
@@ -475,7 +483,7 @@ def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs
     beyond the lowest modes are poor (one 1200 1/s from any eigenvalue), and polishing draws some onto modes already
     found (copies, which keep their estimates: zero within their error bounds). The six modes asked for lie below
     them: they are returned, the band ends below those estimates (it says so) and holds only modes, none twice, and
-    they are those of a coarse mesh (40 elements, the dense solver) within both results' error bounds. Where the
+    they are those of a coarse mesh (40 elements, the dense solver) to COARSE_MESH_AGREEMENT. Where the
     poor estimates fall depends on the rounding of BLAS and SuperLU (15 modes lay below them on one machine, 6 on an
     AMD EPYC with OpenBLAS 0.3.31, where 12 and 15 are refused)."""
     parameters = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "flexible_arm.py"))["PARAMETERS"]
@@ -488,7 +496,7 @@ def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs
     coarse_model = container.AddSystem()
     flexible_arm.build(coarse_model, n_elements=40, **parameters)
     coarse = exumodal.solve_modes(exumodal.linearize(coarse_model), n_modes=6)
-    assert np.all(np.abs(fine.eigenvalues - coarse.eigenvalues) <= fine.error_bounds + coarse.error_bounds)
+    assert_allclose(fine.eigenvalues, coarse.eigenvalues, rtol=COARSE_MESH_AGREEMENT, atol=0)
 
 
 def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):
