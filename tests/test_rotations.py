@@ -105,7 +105,8 @@ def test_a_chain_of_bars_in_the_models_coordinates_at_an_equilibrium(mbs, node_t
     Euler parameters and Tait-Bryan angles are the model's coordinates (an Euler-parameter node's p^T p - 1 = 0 among
     the constraints): 30 bars to 1e-9 (seen 3e-11, 0.1 s). Exudyn's Lie-group node keeps its body-frame increments
     of independent coordinates (its velocities are angular velocities), whose numerical charts are slower and less
-    accurate: 12 bars within their error bounds (30 took 19 s and were 8.5e-7 off)."""
+    accurate: 12 bars to 2e-7 (seen 2e-8, where the error bounds are 1e-5 to 1e-3 1/s: they hold, and are no
+    tolerance; 30 bars took 19 s and were 8.5e-7 off)."""
     lie_group = node_type == exu.NodeType.RotationRotationVector
     lengths = np.linspace(1.0, 0.5, 12 if lie_group else 30)
     double_pendulum(mbs, node_type, TURNS["tilted"], lengths=lengths)
@@ -118,7 +119,9 @@ def test_a_chain_of_bars_in_the_models_coordinates_at_an_equilibrium(mbs, node_t
     result = exumodal.solve_modes(lin)
     expected = compound_pendulum_frequencies(lengths)
     if lie_group:
-        assert np.all(np.abs(result.natural_frequencies - expected) <= result.error_bounds)
+        # the charts' numerical derivatives (lin.uncertainty 1.7e-8 here) limit the accuracy: seen 2.0e-8 relative
+        assert_allclose(result.natural_frequencies, expected, rtol=2e-7)
+        assert np.all(np.abs(result.natural_frequencies - expected) <= result.error_bounds)  # the bounds hold
     else:
         assert_allclose(result.natural_frequencies, expected, rtol=1e-9)
 
