@@ -75,10 +75,12 @@ def sixty_masses():
 
 
 def dense_system(uncertainty=0.0):
+    """The three masses as a dense LinearizedSystem, and solve_modes' options (the dense solver)."""
     return exumodal.LinearizedSystem(*three_masses(), uncertainty=uncertainty), {}
 
 
 def sparse_system(uncertainty=0.0):
+    """The 60 masses as a sparse LinearizedSystem, and solve_modes' options: six modes by shift-invert Arnoldi."""
     M, D, K = (scipy.sparse.csr_array(A) for A in sixty_masses())
     return exumodal.LinearizedSystem(M=M, D=D, K=K, uncertainty=uncertainty), dict(n_modes=6, solver="arnoldi")
 
@@ -115,6 +117,7 @@ def matrices(lin):
 
 
 def two_norms(M, D, K):
+    """||M||_2, ||D||_2, ||K||_2 by numpy's SVD."""
     return [np.linalg.norm(A, 2) for A in (M, D, K)]
 
 
@@ -201,6 +204,7 @@ def inexact(monkeypatch, relative):
 
 
 def everywhere(delta):
+    """``relative`` for :func:`inexact`: every eigenvalue moved by the same relative ``delta``."""
     return lambda values: np.full(values.shape, delta)
 
 
@@ -569,6 +573,7 @@ def test_accuracy_warning_names_the_modes_with_backward_errors_above_1e_8(mbs, m
 
 @SYSTEM_CASES
 def test_a_good_solve_raises_no_accuracy_warning(mbs, system):
+    """Round-off backward errors (below 1e-13 on these systems): no AccuracyWarning, with every warning recorded."""
     lin, kwargs = SYSTEMS[system](mbs)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
