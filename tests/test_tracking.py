@@ -45,6 +45,47 @@ def test_mac_against_hand_values():
     assert_allclose(mac(a, np.zeros((2, 1))), [[0.0], [0.0]])
 
 
+def hand_mac(a, b):
+    """|a^H b|^2 / ((a^H a) (b^H b)) of two shape vectors: the MAC's definition, written out with numpy.vdot (which conjugates a)."""
+    a, b = np.asarray(a, dtype=complex), np.asarray(b, dtype=complex)
+    return abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real)
+
+
+@pytest.mark.parametrize(
+    "a, b, expected",
+    [
+        ([1.0, 1j], [1.0, 1j], 1.0),  # a^H b = 1 + (-i)(i) = 2; without the conjugate a^T b = 1 + i^2 = 0
+        ([1.0, 1j], [1.0, -1j], 0.0),  # a^H b = 1 + (-i)(-i) = 0: orthogonal; without the conjugate |a^T b| = 2: MAC 1
+        ([1.0, 1j], [1.0, 0.0], 0.5),
+        ([1.0 + 1j, 2.0 - 1j, 0.5j], [0.3 - 2j, 1.0 + 1j, -1.0], None),  # general complex shapes: the hand formula
+    ],
+    ids=["parallel-complex", "orthogonal-complex", "half", "general"],
+)
+def test_mac_of_complex_shapes_is_the_hermitian_formula(a, b, expected):
+    """MAC = |a^H b|^2 / ((a^H a) (b^H b)) on complex shapes (Allemang, "The modal assurance criterion: twenty years
+    of use and abuse", Sound and Vibration 37(8), 2003: the Hermitian product of complex modal vectors), against
+    the definition written out and the values by hand; 1e-14 absolute, round-off of products of order-1 numbers."""
+    reference = hand_mac(a, b)
+    if expected is not None:
+        assert_allclose(reference, expected, atol=1e-15)  # the hand value checks the hand formula
+    assert_allclose(mac(np.array(a)[:, None], np.array(b)[:, None]), [[reference]], rtol=0, atol=1e-14)
+    assert_allclose(mac(np.array(b)[:, None], np.array(a)[:, None]), [[reference]], rtol=0, atol=1e-14)  # symmetric
+
+
+@pytest.mark.parametrize("angle", [0.3, np.pi / 2, 2.5, -1.1], ids=["0.3rad", "quarter-turn", "2.5rad", "-1.1rad"])
+def test_mac_is_invariant_under_complex_scaling(angle):
+    """A mode shape is defined up to a complex factor: MAC(a, c b) = MAC(a, b) for c = 3 e^(i t), and a shape with
+    itself rotated by e^(i t) has MAC 1 (1e-14 absolute: round-off)."""
+    rng = np.random.default_rng(7)
+    a = rng.standard_normal((4, 3)) + 1j * rng.standard_normal((4, 3))
+    b = rng.standard_normal((4, 2)) + 1j * rng.standard_normal((4, 2))
+    factor = 3.0 * np.exp(1j * angle)
+    expected = np.array([[hand_mac(a[:, i], b[:, j]) for j in range(2)] for i in range(3)])
+    assert_allclose(mac(a, b), expected, rtol=0, atol=1e-14)
+    assert_allclose(mac(a, factor * b), expected, rtol=0, atol=1e-14)
+    assert_allclose(np.diag(mac(a, factor * a)), 1.0, rtol=0, atol=1e-14)
+
+
 def test_mac_refuses_different_coordinates():
     with pytest.raises(exumodal.ParameterError, match="same number of rows"):
         mac(np.eye(2), np.eye(3))
@@ -114,6 +155,50 @@ def test_a_split_starts_a_track():
     first, second = (plus, minus) if np.isclose(values[over, 0][0], plus[over][0]) else (minus, plus)
     assert_allclose(values[over, 0], first[over], rtol=1e-12)
     assert_allclose(values[over, 1], second[over], rtol=1e-12)
+
+
+def synthetic(eigenvalues, shapes, labels=("a", "b", "c", "d")):
+    """A ModalResult made directly (no solve): these eigenvalues and shape columns, round-off backward errors."""
+    eigenvalues = np.asarray(eigenvalues, dtype=complex)
+    return exumodal.ModalResult(
+        eigenvalues=eigenvalues,
+        shapes=np.asarray(shapes, dtype=complex),
+        backward_errors=np.full(len(eigenvalues), 1e-16),
+        kinds=("oscillatory",) * len(eigenvalues),
+        labels=tuple(labels),
+    )
+
+
+def shape_with_mac(value):
+    """[0, x, i y, 1] with x^2 + y^2 = 1 / value - 1: its MAC with e4 is 1 / (1 + x^2 + y^2) = value, with e1 0."""
+    spread = np.sqrt(1.0 / value - 1.0)
+    return np.array([0.0, 0.6 * spread, 0.8j * spread, 1.0])
+
+
+@pytest.mark.parametrize(
+    "value, followed",
+    [(0.45, False), (0.2, False), (0.55, True), (0.9, True)],
+    ids=["MAC-0.45-new-track", "MAC-0.2-new-track", "MAC-0.55-followed", "MAC-0.9-followed"],
+)
+def test_a_match_below_the_least_mac_starts_a_new_track(value, followed):
+    """Two modes at 10i and 20i 1/s with shapes e1, e4; at the next point the same eigenvalues, mode 1 the same shape
+    and mode 2 a shape whose MAC with e4 is ``value`` (0 with e1). Mode 2's best match is its own track (the
+    eigenvalues are equal, the cost is 1 - MAC only), but a pair needs MAC >= 0.5 (tracking.MIN_MAC, documented):
+    below it mode 2 starts a track of its own, above it it is followed. Mode 1 is followed either way."""
+    e1, e4 = np.eye(4)[0], np.eye(4)[3]
+    moved = shape_with_mac(value)
+    assert_allclose([hand_mac(e4, moved), hand_mac(e1, moved)], [value, 0.0], atol=1e-15)
+    before = synthetic([10j, 20j], np.column_stack([e1, e4]))
+    after = synthetic([10j, 20j], np.column_stack([e1, moved]))
+    reference, count = follow(None, before, 0)
+    assert reference.columns.tolist() == [0, 1] and count == 2
+    tracks, count = follow(reference, after, count)
+    if followed:
+        assert tracks.columns.tolist() == [0, 1] and count == 2
+        assert track_modes([before, after]).tolist() == [[0, 1], [0, 1]]
+    else:
+        assert tracks.columns.tolist() == [0, 2] and count == 3  # a new track, number 2
+        assert track_modes([before, after]).tolist() == [[0, 1, -1], [0, -1, 1]]
 
 
 def test_other_coordinates_are_matched_by_eigenvalue():
