@@ -15,7 +15,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.models import chain, one_dof
-from exumodal.verify import verify
+from exumodal.verify import DAMPING_TOLERANCE, FREQUENCY_TOLERANCE, ModeComparison, Verification, verify
 
 SCENARIOS = {s.name: s for s in one_dof.TABLE1}
 FEDEM_PERIODS = {"I": 0.6285, "II": 0.9475, "III": 0.5240, "IV": 0.5490, "V": 0.5345, "VI": 0.6045}
@@ -43,6 +43,107 @@ def test_table1_transient_confirms_the_modes(mbs, name):
     assert_allclose(-comparison.identified.real / abs(comparison.identified), zeta, atol=1e-3)
     # closer to the exact period than the paper's FEDEM reading
     assert abs(run.period - period) < abs(FEDEM_PERIODS[name] - period)
+
+
+def with_damped_frequency(omega_d, zeta):
+    """lambda with damped frequency omega_d and damping ratio zeta: omega_d (-zeta / sqrt(1 - zeta^2) + i)."""
+    return complex(-omega_d * zeta / math.sqrt(1.0 - zeta**2), omega_d)
+
+
+@pytest.mark.parametrize(
+    "difference, agrees",
+    [(0.5 * DAMPING_TOLERANCE, True), (0.9 * DAMPING_TOLERANCE, True), (1.1 * DAMPING_TOLERANCE, False), (-1.1 * DAMPING_TOLERANCE, False), (0.02, False)],
+    ids=["half-tolerance", "just-within", "just-beyond", "just-beyond-less-damped", "twenty-times"],
+)
+def test_a_damping_ratio_difference_alone_decides_the_comparison(difference, agrees):
+    """Equal damped frequencies (omega_d = 10 rad/s, frequency error exactly 0) and damping ratios 0.05 and
+    0.05 + difference: the pair agrees only within DAMPING_TOLERANCE (1e-3, documented); zeta recovered from lambda
+    to round-off (1e-15), far from the 10 % margins around the tolerance used here."""
+    modal = with_damped_frequency(10.0, 0.05)
+    identified = with_damped_frequency(10.0, 0.05 + difference)
+    comparison = ModeComparison(mode=1, modal=modal, identified=identified)
+    assert comparison.frequency_error == 0.0
+    assert_allclose(comparison.damping_error, difference, rtol=1e-12)
+    assert comparison.agrees is agrees
+    assert comparison.verdict == ("agrees" if agrees else "DIFFERS")
+    run = Verification(modal=None, identified=None, history=None, comparisons=(comparison,), period=None)
+    assert run.agrees is agrees
+    assert_allclose(run.max_damping_error, abs(difference), rtol=1e-12)
+    assert run.table().splitlines()[2].endswith("agrees" if agrees else "DIFFERS")
+
+
+@pytest.mark.parametrize(
+    "relative, agrees",
+    [(0.9 * FREQUENCY_TOLERANCE, True), (1.1 * FREQUENCY_TOLERANCE, False)],
+    ids=["frequency-just-within", "frequency-just-beyond"],
+)
+def test_a_frequency_difference_alone_decides_the_comparison(relative, agrees):
+    """The same damping ratio (0.05) and damped frequencies 10 and 10 (1 + relative) rad/s: agrees within
+    FREQUENCY_TOLERANCE (1e-3 relative) only; the damping error is 0 to round-off (1e-15)."""
+    comparison = ModeComparison(mode=1, modal=with_damped_frequency(10.0, 0.05), identified=with_damped_frequency(10.0 * (1 + relative), 0.05))
+    assert_allclose(comparison.frequency_error, relative, rtol=1e-12)
+    assert abs(comparison.damping_error) < 1e-15
+    assert comparison.agrees is agrees and comparison.verdict == ("agrees" if agrees else "DIFFERS")
+
+
+#: two unit masses on ground springs k, joined by a spring KC and a damper C written as load user functions
+K_GROUND, K_COUPLING, C_HIDDEN = 100.0, 50.0, 0.2
+
+
+def masses_with_a_hidden_relative_damper(mbs):
+    """The damper force -C (v_i - v_j) on each mass, a load user function reading both velocities: Exudyn
+    differentiates a load by its own marker's coordinates only, so the linearization sees a damper C from each mass
+    to ground (D = C I) where the transient has one between the masses (D = C [[1, -1], [-1, 1]]). 1 N on mass 1."""
+    import exudyn as exu
+    from exudyn.itemInterface import LoadCoordinate, MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
+
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    nodes, markers = [], []
+    for _ in range(2):
+        nodes.append(mbs.AddNode(Node1D(referenceCoordinates=[0.0])))
+        mbs.AddObject(ObjectMass1D(nodeNumber=nodes[-1], mass=1.0))
+        markers.append(mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=nodes[-1], coordinate=0)))
+        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, markers[-1]], stiffness=K_GROUND))
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=markers, stiffness=K_COUPLING))
+    mbs.AddLoad(LoadCoordinate(markerNumber=markers[0], load=1.0))
+
+    def damper(i):
+        def force(mbs_, t, load):
+            v = [mbs_.GetNodeOutput(node, exu.OutputVariableType.Coordinates_t) for node in nodes]
+            return -C_HIDDEN * (v[i] - v[1 - i])
+
+        return force
+
+    for i in range(2):
+        mbs.AddLoad(LoadCoordinate(markerNumber=markers[i], load=0.0, loadUserFunction=damper(i)))
+
+
+def test_damping_the_linearization_does_not_see_is_a_disagreement(mbs):
+    """The symmetric pair's modes are [1, 1] at omega_1 = sqrt(k) = 10 rad/s and [1, -1] at
+    omega_2 = sqrt(k + 2 kc) = sqrt(200) rad/s (closed form, unit masses). The relative damper leaves mode 1
+    undamped and gives mode 2 lambda = -C + i sqrt(omega_2^2 - C^2) (zeta = C / omega_2); the linearization's dampers
+    to ground give each mode zeta = C / (2 omega_k). The damped frequencies then differ by at most ~zeta^2 / 2
+    (< 1e-4, within FREQUENCY_TOLERANCE), the damping ratios by -C / (2 omega_1) = -0.01 and C / (2 omega_2) = 0.0071,
+    beyond DAMPING_TOLERANCE: both rows DIFFER, on damping alone, and verify disagrees. The transient shows the
+    trapezoidal rule's image of the true eigenvalues, lambda_h = (2 / h) atanh(lambda h / 2): its damping ratios to
+    1e-9 (observed 7e-11; the image moves mode 2's zeta by 1.2e-7)."""
+    masses_with_a_hidden_relative_damper(mbs)
+    with pytest.warns(exumodal.ClosedLoopWarning, match="left out of the closed loop"):
+        run = verify(mbs, 10.0)
+    omega = np.array([math.sqrt(K_GROUND), math.sqrt(K_GROUND + 2 * K_COUPLING)])
+    zeta_linearized = C_HIDDEN / (2 * omega)
+    true_eigenvalues = np.array([1j * omega[0], complex(-C_HIDDEN, math.sqrt(omega[1] ** 2 - C_HIDDEN**2))])
+    image = 2.0 / 5e-4 * np.arctanh(true_eigenvalues * 5e-4 / 2.0)  # verify's default step
+    zeta_transient = -image.real / np.abs(image)
+    assert_allclose(run.modal.damping_ratios, zeta_linearized, rtol=1e-9)
+    assert [c.mode for c in run.comparisons] == [1, 2], run.table()
+    for comparison, expected in zip(run.comparisons, zeta_transient - zeta_linearized):
+        assert abs(comparison.frequency_error) < 1e-4 < FREQUENCY_TOLERANCE, run.table()
+        assert_allclose(comparison.damping_error, expected, rtol=0, atol=1e-9)
+        assert abs(comparison.damping_error) > 5 * DAMPING_TOLERANCE
+        assert not comparison.agrees and comparison.verdict == "DIFFERS", run.table()
+    assert not run.agrees
+    assert_allclose(run.max_damping_error, C_HIDDEN / (2 * omega[0]), rtol=1e-7)
 
 
 def test_controller_is_in_the_transient(mbs):
