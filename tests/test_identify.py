@@ -297,6 +297,28 @@ def test_modes_above_the_decimated_nyquist_frequency_are_not_aliased(eigenvalue,
     assert_allclose(result.eigenvalues, eigenvalues, rtol=rtol)
 
 
+@pytest.mark.parametrize("weak_amplitude", [1e-6, 2e-6], ids=["weak-1e-6", "weak-2e-6"])
+def test_a_weak_mode_above_round_off_is_identified(weak_amplitude):
+    """A lightly damped 1.6 Hz mode (zeta 0.02, amplitude 1) and a fast, strongly damped 10 Hz one (zeta 0.3,
+    amplitude 1e-6 or 2e-6, decayed after about 0.3 s of the 5 s window): exact data (closed form), so the weak
+    mode is signal, its singular values of the Hankel matrix about 2e-8 .. 6e-8 of the largest, round-off at 1e-15.
+    With the documented default rtol = 1e-10 (the level of round-off) it is found: lambda to 1e-6 relative
+    (observed 1.3e-8: the round-off relative to the weak mode is 1e-10), its amplitude to 1e-5 (observed 3e-7), the
+    strong mode's lambda to 1e-11 (observed 5e-14). A cutoff 1000 times higher, rtol = 1e-7, reads it as noise:
+    one mode only (which is what makes this case tell the two cutoffs apart), the strong one to 1e-6."""
+    strong, weak = damped(0.02, 2.0 * np.pi * 1.6), damped(0.3, 2.0 * np.pi * 10.0)
+    t = samples(5.0)
+    y = np.exp(strong * t).real + weak_amplitude * np.exp(weak * t + 0.7j).real
+    result = identify_modes(t, y)
+    assert len(result) == 2
+    assert_allclose(result.eigenvalues[0], strong, rtol=1e-11)
+    assert_allclose(result.eigenvalues[1], weak, rtol=1e-6)
+    assert_allclose(result.damping_ratios[1], 0.3, rtol=0, atol=1e-6)
+    assert_allclose(result.amplitudes[:, 0], [1.0, weak_amplitude], rtol=1e-5)
+    (coarse,) = identify_modes(t, y, rtol=1e-7).eigenvalues
+    assert_allclose(coarse, strong, rtol=1e-6)  # perturbed by the weak mode it leaves out (observed 3e-9)
+
+
 def test_mode_decayed_to_round_off_gives_no_garbage():
     """zeta = 0.5 at 5 Hz decays to round-off in about 1.2 s of a 20 s record with 1e-16 noise:
     one mode, by default (the window ends where the data reach rtol) and with the full window,
