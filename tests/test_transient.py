@@ -5,6 +5,7 @@ Expected values: closed forms of the 1-DOF step response of the reference
 round trip through Rerun's own reader.
 """
 
+import math
 import os
 import stat
 from pathlib import Path
@@ -252,6 +253,47 @@ def test_blocks_continue_the_run(monkeypatch, spectral_radius):
     assert_allclose(blocks.time, whole.time, rtol=0, atol=1e-12)
     scale = np.abs(whole.coordinates).max()
     assert_allclose(blocks.coordinates, whole.coordinates, rtol=0, atol=1e-12 * scale)
+
+
+def oscillator_energy(history, m, k, x_static):
+    """E = m v^2 / 2 + k (x - x_static)^2 / 2 per step: constant for the exact undamped motion about the equilibrium."""
+    x, v = history.coordinates[:, 0], history.velocities[:, 0]
+    return 0.5 * m * v**2 + 0.5 * k * (x - x_static) ** 2
+
+
+@pytest.mark.parametrize("step", [0.01, 0.02], ids=["omega-h-0.1", "omega-h-0.2"])
+def test_default_run_is_the_trapezoidal_rule_without_numerical_damping(mbs, step):
+    """An undamped 1-DOF oscillator (m = 1 kg, k = 100 N/m, omega = 10 rad/s) released from rest under F = 10 N
+    swings about x_s = F / k with amplitude x_s, for about 20 periods. simulate's documented default, spectral
+    radius 1, is the trapezoidal rule, whose step map has |z| = 1 for an undamped mode: the samples are exactly
+    x_n = x_s (1 - cos(omega_h t_n)), v_n = x_s omega sin(omega_h t_n), omega_h = (2 / h) atan(omega h / 2)
+    (on a linear system the rule is the implicit midpoint rule, which conserves quadratic invariants: Hairer,
+    Lubich, Wanner, "Geometric Numerical Integration", 2nd ed. 2006, Sec. IV.2), so the energy
+    m v^2 / 2 + k (x - x_s)^2 / 2 = k x_s^2 / 2 is conserved and the amplitude after N periods is x_s, to
+    round-off: 1e-12 (observed 5e-15 over 1300 steps). Its period is 2 pi / omega_h, longer
+    than 2 pi / omega by (omega h)^2 / 12 relative to leading order (next term (omega h)^2 / 15 of it). Numerical
+    damping (spectral radius 0.9) loses energy: 2.4e-5 and 1.6e-4 here."""
+    m, k, force = 1.0, 100.0, 10.0
+    omega, x_static, t_end = math.sqrt(k / m), force / k, 13.0
+    one_dof.build(mbs, m=m, k=k, c=0.0, force=force)
+    history = simulate(mbs, t_end, step=step)  # the default spectral radius
+    assert len(history) == round(t_end / step) + 1
+    energy = oscillator_energy(history, m, k, x_static)
+    assert_allclose(energy, 0.5 * k * x_static**2, rtol=1e-12)
+    x, v = history.coordinates[:, 0], history.velocities[:, 0]
+    amplitude = np.hypot(x - x_static, v / omega)  # sqrt(2 E / k)
+    assert_allclose(amplitude[-1], x_static, rtol=1e-12)
+    omega_h = 2.0 / step * math.atan(omega * step / 2.0)
+    assert_allclose(x, x_static * (1.0 - np.cos(omega_h * history.time)), rtol=0, atol=1e-11 * x_static)
+    assert_allclose(v, x_static * omega * np.sin(omega_h * history.time), rtol=0, atol=1e-11 * x_static * omega)
+    # the period from the samples alone: a sampled sinusoid d_n obeys d_(n+1) + d_(n-1) = 2 cos(omega_h h) d_n
+    d = x - x_static
+    cosine = np.sum(d[1:-1] * (d[2:] + d[:-2])) / (2.0 * np.sum(d[1:-1] ** 2))
+    period = 2.0 * math.pi * step / math.acos(cosine)
+    assert_allclose(period, 2.0 * math.pi / omega_h, rtol=1e-10)
+    assert_allclose(period * omega / (2.0 * math.pi) - 1.0, (omega * step) ** 2 / 12.0, rtol=(omega * step) ** 2 / 10.0)
+    damped = simulate(mbs, t_end, step=step, spectral_radius=0.9)
+    assert oscillator_energy(damped, m, k, x_static)[-1] < (1.0 - 1e-5) * energy[0]
 
 
 def test_progress_bar(mbs, capsys):
