@@ -541,10 +541,46 @@ def test_verify_exposes_a_controller_the_linearization_cannot_see(tmp_path):
         assert f"{abs(value.imag) / (2 * math.pi):.3f}" in table
 
 
-def test_modes_json_says_whether_it_is_an_equilibrium_and_how_accurate(tmp_path):
+def test_modes_json_says_whether_it_is_an_equilibrium_and_how_accurate(tmp_path, mbs):
+    """The JSON's accuracy columns are the Python API's: the same model through exumodal.modal_analysis in this
+    process gives the same condition numbers, error bounds and backward errors (the command line solves the model
+    as the API does and JSON carries the doubles; 1e-12 relative). The bounds are far below the eigenvalues."""
+    import exumodal
+
     initial = json.loads(run("modes", TWO_MASS, "--json", cwd=tmp_path).stdout)
     static = json.loads(run("modes", TWO_MASS, "--json", "--at", "static", cwd=tmp_path).stdout)
     assert initial["operating_point"]["is_equilibrium"] is False and static["operating_point"]["is_equilibrium"] is True
+    exumodal.load_model(TWO_MASS).build(mbs)
+    api = exumodal.modal_analysis(mbs, at="static")
+    assert len(static["modes"]) == len(api) == 2
+    assert_allclose([complex(*mode["eigenvalue"]) for mode in static["modes"]], api.eigenvalues, rtol=1e-12)
+    for name, values in (("condition_number", api.condition_numbers), ("error_bound", api.error_bounds), ("backward_error", api.backward_errors)):
+        assert_allclose([mode[name] for mode in static["modes"]], values, rtol=1e-12, err_msg=name)
     for mode in static["modes"]:
         eigenvalue = complex(*mode["eigenvalue"])
-        assert 0 < mode["error_bound"] < 1e-12 * abs(eigenvalue) and mode["condition_number"] >= 1.0
+        assert 0 < mode["error_bound"] < 1e-12 * abs(eigenvalue) and 0 < mode["backward_error"] < 1e-14
+
+
+@pytest.mark.parametrize("scenario", ["I", "IV", "V", "VI"], ids=["I-zeta-0", "IV-zeta-0.3", "V-zeta-0.2", "VI-zeta-0.5"])
+def test_modes_json_condition_number_of_one_dof_is_tisseurs_closed_form(tmp_path, scenario):
+    """For m lambda^2 + d lambda + k (d = c + Kd, k = k + Kp: the closed loop of Table 1's scenarios) with a simple
+    root lambda, Tisseur's relative condition number ("Backward error and condition of polynomial eigenvalue
+    problems", Linear Algebra Appl. 309, 2000) with 1 x 1 matrices (2-norms are absolute values, y = x = 1) is
+    kappa = (|lambda|^2 m + |lambda| d + k) / (|lambda| |2 m lambda + d|),
+    for an underdamped root sqrt((1 + zeta) / (1 - zeta)): 1 undamped, sqrt(3) at zeta = 0.5. To 1e-12 relative
+    (a closed form of well-conditioned quantities). The error bound covers at least the first-order error
+    kappa |lambda| eta of the backward error eta."""
+    parameters = {"I": dict(k=100.0, c=0.0, kp=0.0, kd=0.0), "IV": dict(k=100.0, c=7.2, kp=44.0, kd=0.0), "V": dict(k=100.0, c=0.0, kp=44.0, kd=4.8), "VI": dict(k=100.0, c=7.2, kp=44.0, kd=4.8)}[scenario]
+    options = [item for name, value in parameters.items() for item in ("--param", f"{name}={value}")]
+    done = run("modes", str(MODELS / "one_dof.py"), *options, "--at", "static", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (mode,) = json.loads(done.stdout)["modes"]
+    m, d, k = 1.0, parameters["c"] + parameters["kd"], parameters["k"] + parameters["kp"]
+    eigenvalue = complex(*mode["eigenvalue"])
+    assert_allclose(eigenvalue, complex(-d / 2, math.sqrt(k - d**2 / 4)), rtol=1e-12)  # the root by hand
+    size = abs(eigenvalue)
+    kappa = (size**2 * m + size * d + k) / (size * abs(2 * m * eigenvalue + d))
+    zeta = d / (2 * math.sqrt(k * m))
+    assert_allclose(kappa, math.sqrt((1 + zeta) / (1 - zeta)), rtol=1e-12)  # the two closed forms agree
+    assert_allclose(mode["condition_number"], kappa, rtol=1e-12)
+    assert mode["error_bound"] >= kappa * size * mode["backward_error"]
