@@ -2,7 +2,8 @@
 
 The references are closed forms of two oscillators of unit mass: uncoupled
 (stiffnesses k1 and k2, eigenvalues i sqrt(k1), i sqrt(k2), shapes e1, e2)
-and coupled by a spring c (the eigenvalues of [[k1 + c, -c], [-c, k2 + c]]).
+and coupled by a spring c (the eigenvalues of [[k1 + c, -c], [-c, k2 + c]]);
+the MAC against its definition |a^H b|^2 / ((a^H a) (b^H b)) written out.
 """
 
 import dataclasses

@@ -1,7 +1,9 @@
 """Transient runs: Exudyn's integrator, every step recorded, Rerun files complete and readable.
 
 Expected values: closed forms of the 1-DOF step response of the reference
-(Eq. 24: static deflection F / (k + Kp)) and the TimeHistory itself for the
+(Eq. 24: static deflection F / (k + Kp)), the trapezoidal rule's exact
+discrete solution of an undamped oscillator (its energy conserved, its
+frequency (2 / h) atan(omega h / 2)) and the TimeHistory itself for the
 round trip through Rerun's own reader.
 """
 
