@@ -10,6 +10,7 @@ Independent reference: the roots of (m s^2 + k)(tau s + 1) + g.
 
 import numpy as np
 import pytest
+import scipy.linalg
 from exudyn.itemInterface import (
     LoadCoordinate,
     MarkerNodeCoordinate,
@@ -93,8 +94,17 @@ def test_static_is_refused_with_first_order_coordinates(mbs):
 
 
 def test_transient_with_first_order_items_and_their_modes(mbs, tmp_path):
-    """A run from p = 1 with the modes along it into a Rerun file: the history has the ODE2 coordinate, the modes both
-    (the first-order coordinate's shape entry is not drawn), and the initial rates are as they were."""
+    """A run from p = 1 with the modes along it into a Rerun file, checked by value against references written here.
+
+    - The modes at t = 0.25 s: the system is linear, so they are the roots of (m s^2 + k)(tau s + 1) + g anywhere
+      (central differences: rtol 1e-9), and each shape has p / q = -g / (tau lambda + 1) from tau p' = -p - g q.
+    - The history: the exact response expm(A t) x0 of the state-space form (q, q', p), p(0) = 1. The trapezoidal
+      rule (h = 0.0005 s) delays the oscillation's phase by omega t (omega h)^2 / 12 = 4e-6 over 0.5 s and slows
+      the real pole by (17.5 h)^2 / 12 = 6.4e-6, on |x| <= 5.5e-3 m: atol 5e-8 m (measured 1.7e-8 m).
+    - The transient's own poles (matrix pencil, :func:`exumodal.identify_modes`) are the modal ones within the
+      integrator's 6.4e-6: rtol 1e-5.
+    The first-order coordinate's shape entry is not drawn, and the initial rates are as they were.
+    """
     actuated_mass(mbs, pressure=1.0)
     with pytest.warns(exumodal.NonEquilibriumWarning):
         history = exumodal.simulate(mbs, 0.5, rrd=tmp_path / "actuator.rrd", modal_at=[0.25])
@@ -102,3 +112,17 @@ def test_transient_with_first_order_items_and_their_modes(mbs, tmp_path):
     ((time, modes),) = history.modes
     assert time == pytest.approx(0.25) and modes.shapes.shape == (2, 2)
     assert mbs.systemData.GetODE1Coordinates_t(exu.ConfigurationType.Initial) == [0.0]  # restored after the run
+
+    roots = np.roots(np.polyadd(np.polymul([M_, 0.0, K_], [TAU, 1.0]), [G]))
+    roots = roots[roots.imag >= 0]
+    assert modes.kinds == ("oscillatory", "overdamped")
+    assert_allclose(np.sort_complex(modes.eigenvalues), np.sort_complex(roots), rtol=1e-9)
+    assert_allclose(modes.shapes[1] / modes.shapes[0], -G / (TAU * modes.eigenvalues + 1.0), rtol=1e-8)
+
+    A = np.array([[0.0, 1.0, 0.0], [-K_ / M_, 0.0, 1.0 / M_], [-G / TAU, 0.0, -1.0 / TAU]])
+    exact = np.array([scipy.linalg.expm(A * t) @ [0.0, 0.0, 1.0] for t in history.time])
+    assert_allclose(history.time[[0, -1]], [0.0, 0.5], atol=1e-12)
+    assert_allclose(history.coordinates[:, 0], exact[:, 0], rtol=0, atol=5e-8)
+
+    identified = exumodal.identify_modes(history.time, history.coordinates[:, 0], order=3)
+    assert_allclose(np.sort_complex(identified.eigenvalues), np.sort_complex(modes.eigenvalues), rtol=1e-5)
