@@ -311,8 +311,8 @@ def test_spinning_cms_rotor_transient_does_not_grow(mbs, rotor_fem):
     deflection; over 0.5 s (h = 2e-4 s, the script's spectral radius 0.5;
     with 1, Exudyn's Newton iteration fails at 0.15 s) their swing shrinks
     to about 0.55 of the first 50 ms. A mode growing at +15.4 1/s (what
-    exumodal reports today, see the next test) would have grown it e^6.9 =
-    1000-fold.
+    exumodal reported once) would have grown it e^6.9 = 1000-fold. The
+    next test compares the modes themselves with this model's transient.
     """
     handles = cms_rotor(mbs, rotor_fem, spin=100 * np.pi)
     mbs.Assemble()
@@ -323,15 +323,49 @@ def test_spinning_cms_rotor_transient_does_not_grow(mbs, rotor_fem):
     assert swing(slice(-window, None)) < 0.7 * swing(slice(0, window))
 
 
-def test_spinning_cms_rotor_modes_are_stable(mbs, rotor_fem):
-    """objectFFRFreducedOrderTest.py spinning at 50 Hz: linearized at its initial state, no mode may grow.
+def test_spinning_cms_rotor_modes_against_its_transient(mbs, rotor_fem):
+    """objectFFRFreducedOrderTest.py spinning at 50 Hz: exumodal's modes at its initial state against the transient.
 
-    The transient of the same model does not grow (previous test); a modal
-    result that calls it unstable is a wrong number.
+    Independent reference: Exudyn's own transient of the same model (h = 2.5e-5 s, spectral radius 0.5;
+    with 1, Exudyn's Newton iteration fails), its body-frame modal (CMS) coordinates from 20 to 400 ms, their
+    poles identified by the matrix pencil (:func:`exumodal.identify_modes`). Isotropic bearings make the
+    linearization in body-frame increments time-invariant, so the frozen modes are the response's exponents
+    (the unbalance only adds a constant deflection in that frame, which the identification removes).
+
+    The reference node is an Euler-parameter node and the bearings are damped (2e6 N s/m) spring-dampers at
+    314 rad/s, the setting where Exudyn's analytic connector Jacobian omits d(c v)/dq (issue 20); here the
+    bearings' markers are super-element markers, which have no analytic Jacobian, so Exudyn differentiates
+    their forces numerically, that term is in, and exumodal's modes match the transient.
+
+    Compared: the six lightly damped modes the unbalance excites (amplitude 3e-3 to 1 of the largest; the
+    seventh, 1137 1/s, is excited at 4e-4 and identified only in some windows; the bearing-damped -606 + 1029i
+    has decayed by 20 ms). Im lambda rtol 3e-4: the integrator's period error, (omega h)^2 / 12 = 1.2e-4 at
+    1496 1/s, measured <= 1.7e-4 (about fourfold smaller at h = 1.25e-5 s); Re lambda atol 1e-2 1/s: the
+    numerical damping and the identification's spread over windows starting at 15 to 50 ms, measured
+    <= 3.6e-3 1/s. Every identified oscillation above 1e-3 of the largest amplitude is one of exumodal's
+    modes (the combination tone 143.9 + 586.2 = 730.0 1/s of the nonlinear response stays at 4e-4).
     """
-    cms_rotor(mbs, rotor_fem, spin=100 * np.pi)
+    handles = cms_rotor(mbs, rotor_fem, spin=100 * np.pi)
     mbs.Assemble()
     with pytest.warns(exumodal.NonEquilibriumWarning):  # spinning, and its unbalance not yet balanced by the bearings
         result = exumodal.solve_modes(exumodal.linearize(mbs))
     growing = result.eigenvalues[[kind == "unstable" for kind in result.kinds]]
     assert result.is_stable, f"growing modes {growing}"
+    assert result.kinds.count("rigid") == 2  # the free rotation about the spin axis: a double zero
+
+    history = exumodal.simulate(mbs, 0.4, 2.5e-5, spectral_radius=0.5)
+    modal = history.coordinates[:, [i for i, label in enumerate(history.labels) if label.node == handles["modal_node"]]]
+    identified = identify_modes(history.time, modal / np.abs(modal).max(), t_start=0.02)
+    amplitude = np.abs(identified.amplitudes).max(axis=1)
+    amplitude /= amplitude.max()
+
+    values = result.eigenvalues
+    light = values[(values.imag > 100.0) & (np.abs(values.real) < 10.0)]
+    assert len(light) == 7  # about 143.9, 586.2, 1122.7, 1137.4, 1325.6, 1380.2, 1496.0 1/s
+    for mode in light[np.abs(light.imag - 1137.4) > 1.0]:  # all but the barely excited one
+        nearest = np.argmin(np.abs(identified.eigenvalues - mode))
+        assert amplitude[nearest] > 1e-3, f"mode {mode} not excited"
+        assert_allclose(identified.eigenvalues[nearest].imag, mode.imag, rtol=3e-4, err_msg=f"mode {mode}")
+        assert_allclose(identified.eigenvalues[nearest].real, mode.real, rtol=0, atol=1e-2, err_msg=f"mode {mode}")
+    for pole in identified.eigenvalues[(amplitude > 1e-3) & (identified.eigenvalues.imag > 100.0)]:
+        assert np.min(np.abs(values - pole)) < 1e-3 * abs(pole), f"identified pole {pole} is none of exumodal's modes"
