@@ -264,6 +264,10 @@ def test_spinning_rigid_rotor_on_damped_bearings(mbs, node_type, axis, damping):
     mode): forward and backward tilt whirl, the two translational ones and the axial mode; the free torsion is a
     double zero. Agreement to 1e-9 of |lambda| (measured 5e-12 where right): exact matrices both ways.
     With Euler parameters (all axes) and Rxyz (spin about x or y) the damped cases are wrong today (issue 20).
+    The reference was checked once against Exudyn's transient of the Euler-parameter rotor spinning about z
+    (h = 1e-5 s, 0.15 s, the axis direction's x, y by the matrix pencil): inertial tilt poles -41.5957 + 628.4324i
+    and -45.8511 + 692.7206i, the reference's -41.5963 + 628.4363i and -45.8514 + 692.7220i (these are the
+    body-frame 928.44 - 300 and 392.72 + 300 1/s).
     """
     e = np.eye(3)[axis]
     inertia = InertiaCylinder(density=ROTOR["density"], length=ROTOR["length"], outerRadius=ROTOR["radius"], axis=axis)
