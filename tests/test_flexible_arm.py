@@ -259,29 +259,36 @@ def test_reference_tip_mass_closed_form(ratio):
 
 
 def test_clamped_limit(mbs):
-    """kp -> inf (kp L / EI = 1e6): the first three bending frequencies within 0.5% of clamped-free, Blevins Table 8-1."""
+    """kp -> inf (kp L / EI = 1e6): the first three bending frequencies against clamped-free, Blevins Table 8-1.
+
+    rtol 1e-4: the 16-element mesh's error (below 1e-4, test_exudyn_mesh_convergence) plus the finite kp's
+    -2e-6 (the frequency equation at kp L / EI = 1e6); measured -6.2e-6, -1.9e-5, +4.0e-5."""
     flexible_arm.build(mbs, **ARM, hub_inertia=0.02, kp=1e6 * ARM["EI"] / ARM["length"], sensor="hub")
     result = exumodal.modal_analysis(mbs, n_modes=3)
     assert result.kinds == ("oscillatory",) * 3
-    assert_allclose(result.natural_frequencies, BETA_CLAMPED_FREE**2 * OMEGA_SCALE, rtol=5e-3)
+    assert_allclose(result.natural_frequencies, BETA_CLAMPED_FREE**2 * OMEGA_SCALE, rtol=1e-4)
 
 
 def test_pinned_limit(mbs):
-    """kp = 0, J = 0: a rigid-body mode (lambda = 0, reported twice), then the pinned-free beta L = 3.926602, 7.068583, 10.210176 within 0.5% (Blevins Table 8-1)."""
+    """kp = 0, J = 0: a rigid-body mode (lambda = 0, reported twice), then the pinned-free beta L = 3.926602, 7.068583, 10.210176 (Blevins Table 8-1).
+
+    rtol 3e-4: the 16-element mesh's error, measured -1.2e-5, +2.1e-5 and +2.24e-4 (the third mode, beta L = 10.2,
+    has the largest; Exudyn's own solver gives the same)."""
     flexible_arm.build(mbs, **ARM, hub_inertia=0.0, kp=0.0)
     result = exumodal.modal_analysis(mbs, n_modes=5)
     assert rigid_modes(result) == 2
-    assert_allclose(flexible(result)[:3], BETA_PINNED_FREE**2 * OMEGA_SCALE, rtol=5e-3)
+    assert_allclose(flexible(result)[:3], BETA_PINNED_FREE**2 * OMEGA_SCALE, rtol=3e-4)
 
 
 @pytest.mark.parametrize("arm, beam, rigid", [case[1:] for case in CASES], ids=CASE_IDS)
 def test_frequency_equation(mbs, arm, beam, rigid):
     """Hub PD (kd = 0) as a rotational spring, with hub inertia and tip mass: the first three frequencies
-    against the roots of the 4x4 boundary-condition determinant (rel 1e-3; the mesh error is below 3e-4)."""
+    against the roots of the 4x4 boundary-condition determinant (rel 3e-4: the 16-element mesh's error, measured
+    at most 2.24e-4, the pinned case's third mode; 4.3e-5 in the other cases)."""
     flexible_arm.build(mbs, **ARM, **arm, sensor="hub")
     result = exumodal.modal_analysis(mbs, n_modes=5)
     assert rigid_modes(result) == 2 * rigid
-    assert_allclose(flexible(result)[:3], undamped_frequencies(3, **ARM, **beam), rtol=1e-3)
+    assert_allclose(flexible(result)[:3], undamped_frequencies(3, **ARM, **beam), rtol=3e-4)
 
 
 @pytest.mark.parametrize("kp, kd", [(1.0, 0.1), (100.0, 0.1), (1e4, 10.0)], ids=["soft", "medium", "stiff"])
@@ -385,11 +392,12 @@ def test_transient_growth_matches_beam_theory(unstable_transient):
 
 @pytest.mark.parametrize("arm, beam, rigid", [case[1:] for case in CASES], ids=CASE_IDS)
 def test_exudyn_frequency_equation(mbs, arm, beam, rigid):
-    """Exudyn's constrained eigen-solver on the same models: the first three frequencies against the frequency equation (rel 1e-3)."""
+    """Exudyn's constrained eigen-solver on the same models: the first three frequencies against the frequency equation
+    (rel 3e-4, the mesh's error as in test_frequency_equation; measured at most 2.24e-4)."""
     flexible_arm.build(mbs, **ARM, **arm, sensor="hub")
     frequencies = exudyn_frequencies(mbs)
     assert np.all(frequencies[:rigid] < 1e-2 * frequencies[rigid])  # zero within round-off
-    assert_allclose(frequencies[rigid : rigid + 3], undamped_frequencies(3, **ARM, **beam), rtol=1e-3)
+    assert_allclose(frequencies[rigid : rigid + 3], undamped_frequencies(3, **ARM, **beam), rtol=3e-4)
 
 
 def test_exudyn_mesh_convergence():
