@@ -8,3 +8,9 @@ def mbs():
     container = exu.SystemContainer()
     yield container.AddSystem()
     container.Reset()
+
+
+@pytest.fixture
+def control():
+    """python-control (pip install "exumodal[control]"): a test that takes this fixture skips without it, the others run."""
+    return pytest.importorskip("control")

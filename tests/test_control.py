@@ -1,5 +1,8 @@
 """python-control interop and the controllers' share of each mode.
 
+The interop tests take the ``control`` fixture (conftest.py) and skip without python-control; the controllers'
+share needs only numpy and scipy and runs without it.
+
 Independent references: python-control's own ``feedback``, ``poles`` and
 ``ss`` of hand-built systems; the classical participation factors of the
 first-order state matrix written out by hand (numpy's left and right
@@ -18,16 +21,14 @@ import exumodal
 from exumodal.control import Velocity, to_statespace
 from exumodal.models import one_dof
 
-control = pytest.importorskip("control")
 
-
-def test_open_loop_export_closes_to_the_exudyn_closed_loop(mbs):
+def test_open_loop_export_closes_to_the_exudyn_closed_loop(mbs, control):
     """The chain without its controller, exported (forces on both masses to x1 and v2), closed with the controller in
     python-control: the poles of the hand-built loop and the Exudyn model's closed-loop modes."""
     markers, _ = mimo(mbs)
     plant = exumodal.linearize(mbs, include_controllers=False).to_statespace(inputs=["node1/q0", "node2/q0"], outputs=["node1/q0", Velocity("node2/q0")])
     assert plant.input_labels == ["node1/q0", "node2/q0"] and plant.output_labels == ["node1/q0", "node2/q0_t"]
-    hand_built = plant_statespace()
+    hand_built = plant_statespace(control)
     assert_allclose(np.sort_complex(plant.poles()), np.sort_complex(hand_built.poles()), rtol=1e-12)
     assert_allclose(plant.dcgain(), hand_built.dcgain(), rtol=1e-12, atol=1e-15)
     loop = control.feedback(plant, control.ss(A_C, B_C, C_C, D_C), sign=-1)
@@ -35,7 +36,7 @@ def test_open_loop_export_closes_to_the_exudyn_closed_loop(mbs):
     assert_allclose(np.sort_complex(modes.eigenvalues), one_mode_per_pair(loop.poles()), rtol=1e-11)
 
 
-def test_closed_loop_export_eliminates_the_controller_states(mbs):
+def test_closed_loop_export_eliminates_the_controller_states(mbs, control):
     """With controller states (massless rows, no E matrix in python-control): 4 + 3 states, the same poles as the
     modes, and the frequency response of a force on mass 2 to x2 equals that of the hand-built loop."""
     mimo(mbs)
@@ -44,7 +45,7 @@ def test_closed_loop_export_eliminates_the_controller_states(mbs):
     assert system.nstates == 7 and system.state_labels[-3:] == ["node3/q0", "node3/q1", "node3/q2"]
     assert_allclose(np.sort_complex(exumodal.solve_modes(lin).eigenvalues), one_mode_per_pair(system.poles()), rtol=1e-11)
     # by hand: the plant with an extra force input on mass 2, the controller closing x1, v2 onto both forces
-    plant = plant_statespace()
+    plant = plant_statespace(control)
     extended = control.ss(plant.A, np.hstack([plant.B, plant.B[:, [1]]]), np.vstack([plant.C, [[0, 1, 0, 0]]]), np.zeros((3, 3)))
     closed = control.interconnect(
         [control.ss(extended.A, extended.B, extended.C, extended.D, inputs=["u0", "u1", "f"], outputs=["x1", "v2", "x2"], name="plant"),
@@ -56,7 +57,7 @@ def test_closed_loop_export_eliminates_the_controller_states(mbs):
     assert_allclose(system.frequency_response(omega).complex.ravel(), closed.frequency_response(omega).complex.ravel(), rtol=1e-10)
 
 
-def test_a_controller_tuned_in_python_control(mbs):
+def test_a_controller_tuned_in_python_control(mbs, control):
     """A PI with a filtered derivative as a python-control transfer function, dropped into the 1-DOF model: the
     Exudyn model's closed-loop modes are the poles of control.feedback(plant, controller)."""
     s = control.tf("s")
@@ -69,7 +70,7 @@ def test_a_controller_tuned_in_python_control(mbs):
     assert_allclose(np.sort_complex(exumodal.modal_analysis(mbs, at="static").eigenvalues), one_mode_per_pair(poles), rtol=1e-10)
 
 
-def test_from_controller_keeps_a_name_of_its_own(mbs):
+def test_from_controller_keeps_a_name_of_its_own(mbs, control):
     handles = one_dof.build(mbs, force=0.0)
     added = exumodal.from_controller(mbs, control.ss([[-1.0]], [[1.0]], [[2.0]], [[3.0]], name="servo"), sensors=[handles.marker])
     assert added.name == "servo"
@@ -80,17 +81,17 @@ def test_from_controller_keeps_a_name_of_its_own(mbs):
 @pytest.mark.parametrize(
     "call, error, match",
     [
-        (lambda mbs, m: exumodal.from_controller(mbs, control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], dt=0.01), sensors=[m]), exumodal.ParameterError, "must be continuous-time"),
-        (lambda mbs, m: exumodal.from_controller(mbs, np.eye(2), sensors=[m]), exumodal.InputTypeError, "must be a control.StateSpace"),
-        (lambda mbs, m: exumodal.linearize(mbs, at="static").to_statespace(inputs=["node9/q0"], outputs=["node0/q0"]), exumodal.ParameterError, "input 'node9/q0' is not a coordinate"),
-        (lambda mbs, m: exumodal.linearize(mbs, at="static").to_statespace(inputs="node0/q0", outputs=["node0/q0"]), exumodal.InputTypeError, "must be sequences"),
+        (lambda mbs, m, control: exumodal.from_controller(mbs, control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], dt=0.01), sensors=[m]), exumodal.ParameterError, "must be continuous-time"),
+        (lambda mbs, m, control: exumodal.from_controller(mbs, np.eye(2), sensors=[m]), exumodal.InputTypeError, "must be a control.StateSpace"),
+        (lambda mbs, m, control: exumodal.linearize(mbs, at="static").to_statespace(inputs=["node9/q0"], outputs=["node0/q0"]), exumodal.ParameterError, "input 'node9/q0' is not a coordinate"),
+        (lambda mbs, m, control: exumodal.linearize(mbs, at="static").to_statespace(inputs="node0/q0", outputs=["node0/q0"]), exumodal.InputTypeError, "must be sequences"),
     ],
     ids=["discrete", "not-a-system", "unknown-label", "string-inputs"],
 )
-def test_bad_interop_input(mbs, call, error, match):
+def test_bad_interop_input(mbs, control, call, error, match):
     handles = one_dof.build(mbs, force=0.0)
     with pytest.raises(error, match=match):
-        call(mbs, handles.marker)
+        call(mbs, handles.marker, control)
 
 
 def state_participation(A, mechanics):

@@ -20,8 +20,6 @@ import exumodal
 import two_link_arm as arm
 from exumodal.models import one_dof
 
-control = pytest.importorskip("control")
-
 M_, K_, KP, KD, KI = 1.0, 100.0, 44.0, 4.8, 50.0
 #: the issue's PI(D) example: roots of s^3 + 4.8 s^2 + 144 s + 50, to the 10 digits printed there
 CUBIC_ROOTS = (-0.3510292287, -2.2244853856 + 11.7256106873j)
@@ -96,8 +94,9 @@ def mimo(mbs, reference=None):
     return markers, exumodal.StateSpaceController(mbs, sensors=sensors, actuators=markers, A=A_C, B=B_C, C=C_C, D=D_C, reference=reference, name="mimo")
 
 
-def plant_statespace():
-    """The two-mass chain by hand: states (x1, x2, v1, v2), forces on both masses, outputs x1 and v2."""
+def plant_statespace(control):
+    """The two-mass chain by hand as a python-control system (``control`` the module): states (x1, x2, v1, v2),
+    forces on both masses, outputs x1 and v2."""
     M, D, K = chain_matrices(MASSES, SPRINGS, DAMPERS)
     M_inverse = np.linalg.inv(M)
     A = np.block([[np.zeros((2, 2)), np.eye(2)], [-M_inverse @ K, -M_inverse @ D]])
@@ -106,11 +105,11 @@ def plant_statespace():
     return control.ss(A, B, C, np.zeros((2, 2)))
 
 
-def test_mimo_controller_against_control_feedback(mbs):
+def test_mimo_controller_against_control_feedback(mbs, control):
     """Closed-loop modes of the Exudyn model = poles of control.feedback(plant, controller), to 1e-12."""
     mimo(mbs)
     result = exumodal.modal_analysis(mbs)  # no load: the initial state is the equilibrium
-    poles = control.feedback(plant_statespace(), control.ss(A_C, B_C, C_C, D_C), sign=-1).poles()
+    poles = control.feedback(plant_statespace(control), control.ss(A_C, B_C, C_C, D_C), sign=-1).poles()
     assert_modes(result, poles, rtol=1e-12)  # 4 + 3 = 7 poles, none lost or spurious: it compares the counts too
 
 
