@@ -17,7 +17,7 @@ from .errors import (
     SimulationError,
 )
 from .identify import identify_modes, zero_crossing_period
-from .linearize import CoordinateLabel, LinearizedSystem, linearize
+from .linearize import CoordinateLabel, LinearizedSystem, OperatingPoint, find_operating_point, linearize
 from .rerun import log_modes
 from .results import ModalResult
 from .scripts import load_model
@@ -39,6 +39,7 @@ __all__ = [
     "ModalResult",
     "ModelError",
     "NonEquilibriumWarning",
+    "OperatingPoint",
     "OutputPathError",
     "PDController",
     "PIDController",
@@ -53,6 +54,7 @@ __all__ = [
     "SweepResult",
     "TimeHistory",
     "controllers_of",
+    "find_operating_point",
     "from_controller",
     "identify_modes",
     "linearize",

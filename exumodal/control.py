@@ -14,8 +14,7 @@ import numpy as np
 
 from .controllers import StateSpaceController
 from .errors import InputTypeError, ModelError, ParameterError
-from .linearize import LinearizedSystem
-from .linearize.operating_point import massless_coordinates
+from .linearize import LinearizedSystem, massless_coordinates
 
 # python-control's default names of systems, which say nothing of the controller
 _GENERIC_NAME = re.compile(r"^sys\[\d+\]$")

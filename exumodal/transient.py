@@ -18,9 +18,8 @@ from .checks import positive_number, real_number
 from .controllers import controllers_of
 from .eigen import solve_modes
 from .errors import InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
-from .linearize import coordinate_labels, linearize
-from .linearize.operating_point import consistent_initial_state, initial_first_order_rates
-from .rerun import RunLog, coordinate_names, entity_path, open_file, recording_stream, rerun_enabled
+from .linearize import consistent_initial_state, coordinate_labels, coordinate_names, initial_first_order_rates, linearize
+from .rerun import RunLog, entity_path, open_file, recording_stream, rerun_enabled
 from .tracking import in_track_order
 
 #: the key under which simulate keeps its sensors in ``mbs.variables`` (one pair per node, reused)

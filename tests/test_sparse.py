@@ -28,7 +28,6 @@ from numpy.testing import assert_allclose
 import exumodal
 from exumodal.controllers import controllers_of
 from exumodal.linearize import DENSE_NODES, SPARSE_ABOVE
-from exumodal.linearize.operating_point import static_equilibrium
 from exumodal.models import chain, flexible_arm, one_dof, radar
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -50,7 +49,7 @@ def _starting_static(mbs, build, **kwargs):
     """``build(mbs, **kwargs)`` starting at its static equilibrium (Exudyn's static solver, dense)."""
     build(mbs, **kwargs)
     mbs.Assemble()
-    equilibrium = static_equilibrium(mbs).coordinates
+    equilibrium = exumodal.find_operating_point(mbs, sparse=False).coordinates
     for node in range(mbs.systemData.NumberOfNodes()):
         rows = list(mbs.systemData.GetNodeLTGODE2(node))
         if rows:
@@ -521,7 +520,10 @@ def test_estimates_of_a_symmetric_pencil_too_ill_conditioned_to_tell_from_zero_a
     lin = exumodal.linearize(mbs)
     dense = exumodal.solve_modes(lin.to_dense(), n_modes=2)
     assert dense.kinds == ("rigid", "rigid")  # the independent verdict: zero within the dense error bounds
-    pattern = r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\), .* fewer than 20 modes below them: rigid-body modes, or estimates too ill-conditioned"
+    pattern = (
+        r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\), .* fewer than 20 modes below "
+        "them: rigid-body modes, or estimates too ill-conditioned"
+    )
     with pytest.raises(exumodal.ModelError, match=pattern):
         exumodal.solve_modes(lin, n_modes=20)
 

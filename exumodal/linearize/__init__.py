@@ -8,24 +8,33 @@ the coordinates of its marker and those declared with
 ``mbs.systemData.AddODE2LoadDependencies``, and exumodal's own controllers
 are Exudyn objects, so they are in the Jacobian anyway.
 
-Modules: :mod:`.system` (the value object), :mod:`.assembly` (Exudyn
-plumbing), :mod:`.sparse` (sparse assembly from per-item quantities),
-:mod:`.operating_point` (states, consistent accelerations, equilibria),
-:mod:`.rotations` and :mod:`.charts` (independent coordinates: a dense route).
+:func:`linearize` runs four stages, each a module, data going down the list:
+
+- :mod:`.model`: :class:`~.model.ExudynModel`, the one adapter through which
+  every call into Exudyn goes, and the :class:`~.model.ModelInfo` read once;
+- :mod:`.operating_point`: which state (initial, static, given) as an
+  :class:`OperatingPoint`, and whether it is an equilibrium;
+- :mod:`.evaluation`: M, D, K, G, forces, accelerations and multipliers at
+  that point, assembled by the :mod:`.dense` or the :mod:`.sparse` backend;
+- :mod:`.charts`: the coordinates the equations are written in, the model's
+  or independent ones (:mod:`.increments`: rotation increments,
+  :mod:`.partition`: coordinate partitioning).
+
+:mod:`.system` holds the value objects, :mod:`.differences` the finite
+differences, :mod:`.rotations` the rotation parameters' formulas.
 """
 
-import dataclasses
 import warnings
 
-import numpy as np
-
-from ..controllers import saturated_controllers
-from ..errors import ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
-from .assembly import ExudynModel, assemble, controller_state_mask, coordinate_labels, first_order_labels, global_index, initial_first_order, user_function_loads
-from .charts import NodeCharts, Partition, reduced_matrices, rotation_node_types
-from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, evaluate, is_equilibrium, matrix_norm, requested_state, with_first_order
-from .rotations import LIE_GROUP_NODE_TYPES
-from .system import CoordinateLabel, LinearizedSystem
+from ..errors import ClosedLoopWarning, ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
+from .charts import ModelCoordinates, coordinate_chart
+from .dense import DenseBackend
+from .evaluation import consistent_initial_state as _consistent_initial_state
+from .evaluation import evaluate, first_order_rates, massless_coordinates
+from .model import ExudynModel, coordinate_labels, coordinate_names, global_index
+from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, is_equilibrium, locate
+from .sparse import SparseBackend
+from .system import CoordinateLabel, LinearizedSystem, OperatingPoint
 
 #: ``linearize(sparse=None)`` assembles sparse matrices above this many coordinates (where the model's
 #: coordinates are the linearization's): a dense solve of all modes of 500 coordinates takes seconds,
@@ -35,57 +44,53 @@ SPARSE_ABOVE = 500
 #: one body's (a kinematic tree's joint angles, a reduced flexible body's modes), its mass matrix a dense block
 #: (a radar mast of 300 elements, 602 joint angles on one node, took 11 s dense and 7 min sparse)
 DENSE_NODES = 0.1
-
-
-def relative_uncertainty(M, D, K, errors):
-    """The error estimates (of D, K) relative to their matrices' scales (D's: max(||D||, sqrt(||M|| ||K||)))."""
-    norm_M, norm_D, norm_K = (matrix_norm(A) for A in (M, D, K))
-    scales = (max(norm_D, np.sqrt(norm_M * norm_K)), norm_K)
-    return float(max((error / scale if scale > 0 else 0.0 for error, scale in zip(errors, scales)), default=0.0))
-
-
 #: how a NonEquilibriumWarning at rest ends: the advice in linearize's terms (the command line says it in its own)
 STATIC_ADVICE = "at='static' linearizes about the static equilibrium under the loads"
+# a load user function whose forces change with the state by more than this fraction beyond what
+# Exudyn's Jacobian of it predicts reads coordinates Exudyn was not told of
+_UNSEEN = 1e-3
 
-__all__ = ["DENSE_NODES", "SPARSE_ABOVE", "CoordinateLabel", "LinearizedSystem", "coordinate_labels", "global_index", "linearize"]
+__all__ = [
+    "DENSE_NODES",
+    "SPARSE_ABOVE",
+    "STATIC_ADVICE",
+    "CoordinateLabel",
+    "LinearizedSystem",
+    "OperatingPoint",
+    "consistent_initial_state",
+    "coordinate_labels",
+    "coordinate_names",
+    "find_operating_point",
+    "global_index",
+    "initial_first_order_rates",
+    "linearize",
+    "massless_coordinates",
+]
 
 
-def _first_order_objects(mbs):
-    """'number (name)' of every object with first-order (ODE1) coordinates."""
-    data = mbs.systemData
-    return [f"{i} ({mbs.GetObject(i)['name']})" for i in range(data.NumberOfObjects()) if len(data.GetObjectLTGODE1(i))]
-
-
-def _dense_nodes(mbs):
-    """Whether the nodes' coordinates form blocks that fill more than :data:`DENSE_NODES` of the n x n matrices."""
-    data = mbs.systemData
-    sizes = np.array([len(data.GetNodeLTGODE2(i)) for i in range(data.NumberOfNodes())], dtype=float)
-    return float(np.sum(sizes**2)) > DENSE_NODES * data.ODE2Size() ** 2
-
-
-def _sparse_route(mbs, sparse, independent, lie_group):
-    """Whether to assemble sparse: ``sparse`` as asked (refused where the linearization needs independent
-    coordinates, has Lie-group nodes (``lie_group``) or first-order items, dense routes), or by size and the nodes'
+def _backend(model, sparse, independent):
+    """The backend that assembles the matrices: ``sparse`` as asked (refused where the linearization needs
+    independent coordinates, has Lie-group nodes or first-order items, dense routes), or by size and the nodes'
     blocks for ``None``."""
-    first_order = bool(mbs.systemData.ODE1Size())
+    info = model.info
     if sparse is None:
-        size = mbs.systemData.ODE2Size()
-        return size > SPARSE_ABOVE and independent is None and not lie_group and not first_order and not _dense_nodes(mbs)
-    if sparse and (independent is not None or lie_group):
+        sparse = (
+            info.n > SPARSE_ABOVE and independent is None and not info.lie_group_rotations and not info.n_first_order
+            and info.block_fraction() <= DENSE_NODES
+        )
+    elif sparse and (independent is not None or info.lie_group_rotations):
         why = (
             "independent= was given" if independent is not None
             else "the model has Lie-group rotation nodes (RigidBodyRotVecLG), whose velocities are angular velocities, "
             "not rates of their coordinates, and which are linearized as body-frame increments"
         )
-        raise ParameterError(
-            f"linearize: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)"
-        )
-    if sparse and first_order:
+        raise ParameterError(f"{model.owner}: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)")
+    elif sparse and info.n_first_order:
         raise ModelError(
-            f"linearize: sparse=True does not linearize first-order (ODE1) items (object {', '.join(_first_order_objects(mbs))}): "
+            f"{model.owner}: sparse=True does not linearize first-order (ODE1) items (object {', '.join(info.first_order_objects)}): "
             "linearize with sparse=False"
         )
-    return bool(sparse)
+    return SparseBackend(model) if sparse else DenseBackend(model)
 
 
 def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None, sparse=None):
@@ -104,11 +109,12 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         dependence of load user functions are left out, while passive loads
         (gravity, follower forces) keep their stiffness; the controllers'
         states are removed (their rows and columns).
-    at : str or tuple, optional
+    at : str, OperatingPoint or tuple, optional
         The operating point: ``"initial"`` (default) the system's initial
         state; ``"static"`` the static equilibrium under the model's loads
         (Exudyn's static solver; its time is the end of the solver's load
-        steps, 1 s by default); or ``(coordinates, velocities)`` /
+        steps, 1 s by default); an :class:`OperatingPoint` (e.g. from
+        :func:`find_operating_point`); or ``(coordinates, velocities)`` /
         ``(coordinates, velocities, time)`` in Exudyn's global ODE2 order.
     independent : sequence, optional
         Write the equations in these independent coordinates (coordinate
@@ -144,13 +150,16 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         ``M``, ``D``, ``K`` with their coordinates (``labels``), the map of
         those to the model's coordinates (``to_model``), the operating point
         (``coordinates``, ``velocities``, ``accelerations``, ``time`` in the
-        model's coordinates) and ``is_equilibrium``; in the model's
+        model's coordinates, and ``operating_point``: the state in Exudyn's
+        coordinates and how it was found) and ``is_equilibrium``; in the model's
         coordinates with constraints also the constraint Jacobian and the
         Lagrange multipliers. ``K`` includes the stiffness of the preloaded
         constraints and, off an equilibrium, the derivative of M(q) q''.
 
     Raises
     ------
+    InputTypeError
+        If ``mbs`` is not an Exudyn system, or ``at`` is of no kind above.
     ModelError
         If the system cannot be assembled, or has no static equilibrium for
         ``at="static"``; with first-order (ODE1) coordinates, for
@@ -203,100 +212,84 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     Jacobian sees only its marker's and the declared ones; and the force
     scale of the equilibrium test uses the norms of the whole matrices, not
     of their restriction to the constraints' null space.
+
+    The stages (see the README's architecture): the model
+    (:class:`.model.ExudynModel`), the operating point
+    (:mod:`.operating_point`), its evaluation (:mod:`.evaluation`, with the
+    :mod:`.dense` or :mod:`.sparse` backend) and the chart the equations are
+    written in (:mod:`.charts`).
+
+    Examples
+    --------
+    The paper's scenario VI: a mass on a spring-damper held by a PD
+    controller; its closed loop adds the gains to the spring and damper.
+
+    >>> import exudyn as exu
+    >>> import exumodal
+    >>> from exumodal.models import one_dof
+    >>> container = exu.SystemContainer()
+    >>> mbs = container.AddSystem()
+    >>> _ = one_dof.build(mbs, k=100.0, c=7.2, kp=44.0, kd=4.8, force=10.0)
+    >>> lin = exumodal.linearize(mbs, at="static")
+    >>> print(lin.K, lin.D)  # k + kp, c + kd
+    [[144.]] [[12.]]
+    >>> lin.operating_point.origin, round(float(lin.coordinates[0]), 6)  # F / (k + kp)
+    ('static', 0.069444)
+    >>> exumodal.linearize(mbs, include_controllers=False, at="static").K  # the mechanics alone
+    array([[100.]])
     """
-    assemble(mbs)
-    rotations = rotation_node_types(mbs)
-    lie_group = bool(rotations & LIE_GROUP_NODE_TYPES)
-    use_sparse = _sparse_route(mbs, sparse, independent, lie_group)
-    coordinates, velocities, time, first_order, static_state = requested_state(mbs, at, static_settings, use_sparse)
-    charts = NodeCharts(mbs, coordinates, velocities)
-    # the static search's last evaluation is this one, but for its controllers (always in) and its check of load
-    # user functions (left out there)
-    if static_state is not None and include_controllers and not user_function_loads(mbs):
-        state = static_state
-    else:
-        with initial_first_order(mbs, first_order):
-            state = evaluate(mbs, coordinates, velocities, time, include_controllers, sparse=use_sparse, charts=charts)
-    labels = coordinate_labels(mbs)
-    residuals = equilibrium_residuals(state, charts.length)
+    model = ExudynModel(mbs)
+    backend = _backend(model, sparse, independent)
+    point, evaluation = locate(model, at, backend, static_settings)
+    # the static search's last evaluation is this one, but for its controllers (always in) and its check of the
+    # load user functions (left out there)
+    if evaluation is None or not include_controllers or model.info.feedback_loads:
+        evaluation = evaluate(model, point, backend, include_controllers=include_controllers)
+    residuals = equilibrium_residuals(evaluation, model.info.length)
     equilibrium = is_equilibrium(residuals)
-    if use_sparse and (state.curved_constraints or rotations) and not equilibrium:
+    chart = coordinate_chart(model, evaluation, equilibrium, independent)
+    if evaluation.is_sparse and not isinstance(chart, ModelCoordinates):  # off an equilibrium: a dense route after all
         if sparse:
-            what = "3-D rigid bodies is linearized in their body-frame increments" if rotations else "nonlinear constraints is linearized in independent coordinates"
+            what = "3-D rigid bodies is linearized in their body-frame increments" if model.info.rotation_node_types else "nonlinear constraints is linearized in independent coordinates"
             raise ParameterError(
                 f"linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a model with {what}, "
                 "a dense route: linearize at an equilibrium (at='static') or with sparse=False"
             )
-        use_sparse = False
-        state = evaluate(mbs, coordinates, velocities, time, include_controllers, charts=charts)
-    common = dict(
-        coordinates=coordinates,
-        velocities=velocities,
-        accelerations=state.accelerations,
-        time=time,
-        multipliers=state.multipliers,
+        evaluation = evaluate(model, point, DenseBackend(model), include_controllers=include_controllers)
+    equations = chart.equations(evaluation)
+    lin = equations.system(
+        time=point.time,
+        multipliers=evaluation.multipliers,
         is_equilibrium=equilibrium,
+        controller_states=model.info.controller_state_mask(equations.model_labels),
+        operating_point=point,
     )
+    if not include_controllers and lin.controller_states.any():
+        lin = lin.without_coordinates(lin.controller_states)  # with the controllers' matrices taken out, nothing else touches them
+    _warn(model, point, evaluation, residuals, equations.written_in)
+    return lin
 
-    # with linear constraints (a constant Jacobian) the null space is exact away from equilibria too
-    # at an equilibrium the model's coordinates serve 3-D rigid bodies too, but for a Lie-group node's
-    model_coordinates = independent is None and (not rotations or (equilibrium and not lie_group)) and (equilibrium or not state.curved_constraints)
-    if state.first_order is not None:
-        if not model_coordinates:
-            raise ModelError(
-                "linearize: first-order (ODE1) coordinates are linearized in the model's coordinates only: not with "
-                "independent=, 3-D rigid bodies, or constraints away from an equilibrium"
-            )
-        M, D, K, G = with_first_order(state.M, state.D, state.K + state.K_constraints, state.G, state.first_order)
-        labels = labels + first_order_labels(mbs)
-        common.update(
-            coordinates=np.concatenate([coordinates, state.first_order.coordinates]),
-            velocities=np.concatenate([velocities, state.first_order.rates]),
-            accelerations=np.concatenate([state.accelerations, np.zeros(len(first_order))]),
+
+def _warn(model, point, evaluation, residuals, written_in):
+    """The warnings of :func:`linearize`, in its caller's line: unseen feedback, saturation, no equilibrium."""
+    if evaluation.unseen_loads > _UNSEEN:
+        names = ", ".join(f"{i} ({model.load(i)['name']})" for i in model.info.feedback_loads)
+        warnings.warn(
+            f"linearize: the forces of load user function(s) {names} change with the state by "
+            f"{evaluation.unseen_loads:.0%} more than Exudyn's Jacobian of them says: that part of their feedback is left "
+            "out of the closed loop. Declare the coordinates a load reads after Assemble with "
+            "mbs.systemData.AddODE2LoadDependencies(load, coordinates)",
+            ClosedLoopWarning,
+            stacklevel=3,
         )
-        lin = LinearizedSystem(M=M, D=D, K=K, labels=labels, constraint_jacobian=G, uncertainty=relative_uncertainty(M, D, K, state.errors), **common)
-        written_in = "the model's coordinates"
-    elif model_coordinates:
-        lin = LinearizedSystem(
-            M=state.M,
-            D=state.D,
-            K=state.K + state.K_constraints,
-            labels=labels,
-            constraint_jacobian=state.G,
-            uncertainty=relative_uncertainty(state.M, state.D, state.K + state.K_constraints, state.errors),
-            **common,
-        )
-        written_in = "the model's coordinates"
-    else:
-        with ExudynModel(mbs) as model:
-            model.set_state(coordinates, velocities, time)
-            partition = Partition(model, charts, independent)
-            rates = [rate[partition.independent] for rate in charts.operating_rates(state.accelerations)]
-            residual = state.M @ state.accelerations - state.forces
-            M, D, K, to_model, errors = reduced_matrices(partition, rates, (state.M, state.D, state.K, residual), state.errors)
-        lin = LinearizedSystem(
-            M=M,
-            D=D,
-            K=K,
-            labels=partition.labels,
-            to_model=to_model,
-            model_labels=labels,
-            uncertainty=relative_uncertainty(M, D, K, errors),
-            **common,
-        )
-        written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
-    for controller in saturated_controllers(mbs, coordinates, velocities, time):
+    for controller in model.saturated_controllers(point):
         warnings.warn(
             f"linearize: controller {controller.name!r} saturates at the operating point: the linearization takes its "
             "unsaturated slope, which the saturated system does not have there",
             SaturationWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
-    states = controller_state_mask(mbs, labels)
-    lin = dataclasses.replace(lin, controller_states=states)
-    if not include_controllers and states.any():
-        lin = lin.without_coordinates(states)  # with the controllers' matrices taken out, nothing else touches them
-    if not equilibrium:
+    if not is_equilibrium(residuals):
         at_rest = residuals[1] <= EQUILIBRIUM_TOLERANCE
         warnings.warn(
             f"linearize: the operating point is not an equilibrium (unbalanced force {residuals[0]:.1e} and velocity "
@@ -304,6 +297,50 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
             f"frozen modes depend on the coordinates; they are those of the equations in {written_in}"
             + (f"; {STATIC_ADVICE}" if at_rest else ""),
             NonEquilibriumWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
-    return lin
+
+
+def find_operating_point(mbs, at="static", *, static_settings=None, sparse=None):
+    """Find an operating point of an Exudyn system, to linearize about (once or repeatedly).
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system; it is assembled first if it is not.
+    at : str or tuple, optional
+        ``"static"`` (default), ``"initial"`` or ``(coordinates, velocities[, time])``, as in :func:`linearize`.
+    static_settings : exudyn.SimulationSettings, optional
+        Settings of Exudyn's static solver for ``at="static"``, as in :func:`linearize`.
+    sparse : bool, optional
+        Evaluate the system sparse in the static search, as in :func:`linearize`.
+
+    Returns
+    -------
+    OperatingPoint
+        The state in Exudyn's coordinates, its time and how it was found.
+
+    Raises
+    ------
+    ModelError
+        If the system cannot be assembled or has no static equilibrium.
+    """
+    model = ExudynModel(mbs, owner="find_operating_point")
+    return locate(model, at, _backend(model, sparse, None), static_settings).point
+
+
+def consistent_initial_state(mbs):
+    """Initial velocities and accelerations of a system with massless coordinates, consistent with its initial state.
+
+    Returns None for a system whose every coordinate has mass (Exudyn's own
+    initial-acceleration solve works there); see
+    :func:`.evaluation.consistent_initial_state`.
+    """
+    model = ExudynModel(mbs, owner="simulate")
+    return _consistent_initial_state(model, locate(model, "initial", None).point)
+
+
+def initial_first_order_rates(mbs):
+    """The rates x' = f1 of the first-order (ODE1) coordinates at the system's initial state (None without any)."""
+    model = ExudynModel(mbs, owner="simulate")
+    return first_order_rates(model, locate(model, "initial", None).point)

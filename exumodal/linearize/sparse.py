@@ -34,27 +34,28 @@ differentiated at all (a constant mass matrix, a point mass's zero LHS).
 from collections import defaultdict
 from typing import NamedTuple
 
-import exudyn as exu
 import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..controllers import controllers_of
 from ..errors import ModelError
-from .assembly import CURRENT, constraint_objects, user_function_loads, without_load_user_functions
+from ..numerics import random_generator
+from .differences import CENTRAL_4, directional
+from .evaluation import DIFFERENCE_ACCURACY, Jacobians
+from .model import ITEM
 
-_ITEM = exu.ComputeItemType
 #: the item types whose absence the LHS's differences make up for
-_DIFFERENTIATED = frozenset({int(_ITEM.JacobianODE2), int(_ITEM.JacobianODE2_t)})
+_DIFFERENTIATED = frozenset({int(ITEM.JacobianODE2), int(ITEM.JacobianODE2_t)})
 # relative step of the fourth-order central differences: truncation (h / l)^4 for a nonlinearity on a
 # length scale l, round-off eps / h: about 1e-11 for l >= 1e-2 (m or rad)
 _STEP = 1e-5
-_STENCIL = ((-2.0, 1.0 / 12.0), (-1.0, -8.0 / 12.0), (1.0, 8.0 / 12.0), (2.0, -1.0 / 12.0))
-#: relative error of what the differences here add (truncation and round-off; 1e-11 .. 1e-12 was seen)
-DIFFERENCE_ACCURACY = 1e-9
-# the random change of the state that tells a changing item from a constant one (as the dense path's)
+# the random change of the state that tells a changing item from a constant one
 _PROBE = 1e-3
-_SEED = 20261213
+#: local matrices up to this size are kept whole (cutting them costs more than scattering their zeros)
+_CUT_ABOVE = 16
+#: objects whose MassMatrix ``mbs.ComputeItem`` does not give in exudyn 1.13.6 ("MatrixContainer::GetInternalDenseMatrix
+#: failed": Exudyn writes their constant mass matrices as sparse triplets), with their number of coordinates
+_POINT_MASSES = {"MassPoint": 3, "MassPoint2D": 2, "RigidBody2D": 3}
 
 
 class _Item(NamedTuple):
@@ -67,14 +68,16 @@ class _Item(NamedTuple):
     number: int
 
 
+class _Load(NamedTuple):
+    number: int
+    rows: np.ndarray
+    user_function: bool
+
+
 def _sparse(rows, columns, values, shape):
     """A csr_array from triplets (duplicates summed)."""
     rows, columns, values = (np.concatenate(parts) if parts else np.zeros(0) for parts in (rows, columns, values))
     return scipy.sparse.csr_array((values, (rows.astype(int), columns.astype(int))), shape=shape)
-
-
-#: local matrices up to this size are kept whole (cutting them costs more than scattering their zeros)
-_CUT_ABOVE = 16
 
 
 def _coupled(number, ltg, local):
@@ -83,19 +86,6 @@ def _coupled(number, ltg, local):
         return number, ltg, local
     used = np.flatnonzero(local.any(axis=0) | local.any(axis=1))
     return number, ltg[used], local[np.ix_(used, used)]
-
-
-def _euler_parameter_nodes(mbs):
-    """(algebraic equation, global coordinates of the four Euler parameters, their reference values) of every
-    ``RigidBodyEP`` node: its equation p^T p - 1 = 0 is the node's own, not an object's."""
-    data = mbs.systemData
-    nodes = []
-    for number in range(data.NumberOfNodes()):
-        node = mbs.GetNode(number)
-        if node["nodeType"] == "RigidBodyEP":
-            ltg = np.array(data.GetNodeLTGODE2(number), dtype=int)[3:]
-            nodes.append((int(data.GetNodeLTGAE(number)[0]), ltg, np.array(node["referenceCoordinates"], dtype=float)[3:]))
-    return nodes
 
 
 def _colouring(column_sets):
@@ -130,20 +120,19 @@ class _State:
         return _STEP * np.maximum(1.0, np.abs(self.x0[columns]))
 
     def stencil(self, columns, steps, evaluate, center):
-        """sum_k w_k (evaluate(x0 + s_k steps e_columns) - center): the derivative times the step, per perturbed column.
+        """The derivative times the step along the perturbed ``columns`` (fourth-order central; see
+        :func:`.differences.directional`), x0 restored afterwards."""
+        direction = np.zeros(len(self.x0))
+        direction[columns] = steps
 
-        ``center`` is evaluate() at x0: what does not change then differences to exactly zero.
-        """
-        total = 0.0
+        def at(x):
+            self.set(x)
+            return evaluate()
+
         try:
-            for offset, weight in _STENCIL:
-                x = self.x0.copy()
-                x[columns] += offset * steps
-                self.set(x)
-                total = total + weight * (evaluate() - center)
+            return directional(at, self.x0, direction, CENTRAL_4, center)
         finally:
             self.set(self.x0)
-        return total
 
 
 def item_derivatives(model, items, by, shape):
@@ -177,7 +166,7 @@ def _changing(model, items, *by):
         return []
     states = [_State(model, what) for what in by]
     before = [item.value() for item in items]
-    rng = np.random.default_rng(_SEED)
+    rng = random_generator()
     try:
         for state in states:
             x0 = state.x0
@@ -189,26 +178,70 @@ def _changing(model, items, *by):
     return [item for item, a, b in zip(items, before, after) if not np.array_equal(a, b)]
 
 
-class ObjectTable:
-    """The objects of an assembled system: their global ODE2 coordinates and what ``mbs.ComputeItem`` offers for each
-    (as the item types' integer values: a set of those is tested 30 times faster than one of the enumeration's)."""
+def _column_derivatives(state, pattern, evaluate, shape):
+    """d evaluate / d x on a known pattern {column: rows}, columns coloured so that no two in a group share a row."""
+    columns = sorted(pattern)
+    rows_of = [np.array(sorted(pattern[c]), dtype=int) for c in columns]
+    rows, cols, values = [], [], []
+    center = evaluate()
+    for group in _colouring(rows_of):
+        perturbed = np.array([columns[i] for i in group], dtype=int)
+        steps = state.steps(perturbed)
+        derivative = state.stencil(perturbed, steps, evaluate, center)
+        for k, i in enumerate(group):
+            rows.append(rows_of[i])
+            cols.append(np.full(len(rows_of[i]), perturbed[k]))
+            values.append(derivative[rows_of[i]] / steps[k])
+    return _sparse(rows, cols, values, shape)
 
-    def __init__(self, mbs):
-        data = mbs.systemData
-        self.mbs = mbs
-        self.n = data.ODE2Size()
-        self.objects = []
-        for number in range(data.NumberOfObjects()):
-            index = exu.ObjectIndex(number)
-            self.objects.append((index, np.array(data.GetObjectLTGODE2(number), dtype=int), frozenset(map(int, mbs.ComputeItem(index)))))
-        self.constraints = constraint_objects(mbs, [offers for _, _, offers in self.objects])
-        self.euler_parameters = _euler_parameter_nodes(mbs)
 
-    def mass_matrix(self):
-        """M(q), n x n, at the current state."""
-        return self.assembled(self.local_matrices(_ITEM.MassMatrix))
+class SparseBackend:
+    """M, D, K, G and their stiffness terms as ``scipy.sparse`` matrices from each object's own quantities.
 
-    def local_matrices(self, what):
+    Parameters
+    ----------
+    model : ExudynModel
+
+    Notes
+    -----
+    The objects' coordinates and what ``mbs.ComputeItem`` offers for each are
+    read once; the matrices are evaluated at the model's current state (in a
+    session with Exudyn's sparse linear solver).
+    """
+
+    sparse = True
+
+    def __init__(self, model):
+        self.model = model
+        self.n = model.info.n
+        offers = model.object_offers
+        self._objects = [(number, model.object_coordinates(number), offered) for number, offered in enumerate(offers)]
+        self._euler_parameters = self._euler_parameter_nodes()
+        self._loads = self._differentiated_loads()
+
+    # --- objects ----------------------------------------------------------------------------------------
+
+    def _euler_parameter_nodes(self):
+        """(algebraic equation, global coordinates of the four Euler parameters, their reference values) of every
+        ``RigidBodyEP`` node: its equation p^T p - 1 = 0 is the node's own, not an object's."""
+        info = self.model.info
+        return [
+            (int(self.model.node_equations(number)[0]), ltg[3:], info.reference[ltg[3:]])
+            for number, (node_type, ltg) in enumerate(zip(info.node_types, info.node_coordinates))
+            if node_type == "RigidBodyEP"
+        ]
+
+    def _offers(self, number, what):
+        """Whether ``mbs.ComputeItem`` offers ``what`` for object ``number``."""
+        return int(what) in self._objects[number][2]
+
+    def _compute(self, number, what):
+        """A function that returns the object's ``what`` at the current state."""
+        if what == ITEM.MassMatrix and self.model.object(number)["objectType"] in _POINT_MASSES:
+            return _point_mass(self.model.object(number), number)
+        return lambda: self.model.compute_item(number, what)
+
+    def _local_matrices(self, what):
         """(object number, global coordinates, ``what`` matrix in them) of every object with coordinates that offers ``what``.
 
         Each matrix is cut to the coordinates it couples (a row or column not all zero): an object on one
@@ -217,21 +250,21 @@ class ObjectTable:
         """
         key = int(what)
         matrices = []
-        for position, (index, ltg, offers) in enumerate(self.objects):
+        for position, (number, ltg, offers) in enumerate(self._objects):
             if key not in offers or not len(ltg):
                 continue
             try:
-                matrices.append(_coupled(int(index), ltg, self.compute(index, what)()))
-            except exu.ExudynValueError:
+                matrices.append(_coupled(number, ltg, self._compute(number, what)()))
+            except ValueError:
                 # offered but not analytic here (a connector on a marker without its Jacobian's derivative, e.g. on
                 # a reduced flexible body's mesh nodes): its LHS is differentiated instead, as Exudyn's system Jacobian does
                 if key not in _DIFFERENTIATED:
                     raise
-                self.objects[position] = (index, ltg, offers - {key})
+                self._objects[position] = (number, ltg, offers - {key})
         return matrices
 
-    def assembled(self, local_matrices):
-        """The sum of :meth:`local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
+    def _assembled(self, local_matrices):
+        """The sum of :meth:`_local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
         by_size = defaultdict(list)
         for _, ltg, local in local_matrices:
             by_size[len(ltg)].append((ltg, local))
@@ -244,184 +277,121 @@ class ObjectTable:
             values.append(np.array([local for _, local in group], dtype=float).reshape(shape).ravel())
         return _sparse(rows, columns, values, (self.n, self.n))
 
-    def items(self, what, keep=lambda number, ltg, offers: True):
+    def _items(self, what, keep=lambda number, ltg, offers: True):
         """:class:`_Item` of ``what`` of every object that offers it, has coordinates and that ``keep(number, ltg, offers)`` accepts."""
         key = int(what)
         return [
-            _Item(ltg, ltg if len(set(ltg.tolist())) == len(ltg) else np.unique(ltg), self.compute(index, what), int(index))
-            for index, ltg, offers in self.objects
-            if key in offers and len(ltg) and keep(int(index), ltg, offers)
+            _Item(ltg, ltg if len(set(ltg.tolist())) == len(ltg) else np.unique(ltg), self._compute(number, what), number)
+            for number, ltg, offers in self._objects
+            if key in offers and len(ltg) and keep(number, ltg, offers)
         ]
 
-    def compute(self, index, what):
-        """A function that returns the object's ``what`` at the current state."""
-        if what == _ITEM.MassMatrix and self.mbs.GetObject(int(index))["objectType"] in _POINT_MASSES:
-            return _point_mass(self.mbs, int(index))
-        return lambda: np.asarray(self.mbs.ComputeItem(index, what), dtype=float)
-
-    def lhs_items(self, without=(), rows=None):
+    def _lhs_items(self, without=(), rows=None):
         """ODE2LHS items of the objects that lack any of the item types ``without`` and act on any of ``rows``."""
         without = frozenset(map(int, without))
-        return self.items(
-            _ITEM.ODE2LHS,
+        return self._items(
+            ITEM.ODE2LHS,
             lambda number, ltg, offers: (not without or not offers.issuperset(without)) and (rows is None or np.isin(ltg, rows).any()),
         )
 
-    def offers(self, number, what):
-        """Whether ``mbs.ComputeItem`` offers ``what`` for object ``number``."""
-        return int(what) in self.objects[number][2]
+    # --- the backend's quantities -----------------------------------------------------------------------
 
-
-#: objects whose MassMatrix ``mbs.ComputeItem`` does not give in exudyn 1.13.6 ("MatrixContainer::GetInternalDenseMatrix
-#: failed": Exudyn writes their constant mass matrices as sparse triplets), with their number of coordinates
-_POINT_MASSES = {"MassPoint": 3, "MassPoint2D": 2, "RigidBody2D": 3}
-
-
-def _point_mass(mbs, number):
-    """The constant mass matrix of a point mass or of a 2-D rigid body with its centre of mass at its node."""
-    data = mbs.GetObject(number)
-    kind = data["objectType"]
-    if kind == "RigidBody2D":
-        if np.any(np.asarray(data.get("centerOfMass", (0.0, 0.0))) != 0.0):
-            raise ModelError(
-                f"linearize: object {number} (ObjectRigidBody2D) has its centre of mass off its node, whose mass matrix "
-                "Exudyn 1.13 does not give per object; linearize it with sparse=False"
-            )
-        diagonal = [data["mass"], data["mass"], data["inertia"]]
-    else:
-        diagonal = [data["mass"]] * _POINT_MASSES[kind]
-    matrix = np.diag(np.asarray(diagonal, dtype=float))
-    return lambda: matrix
-
-
-def marker_coordinates(mbs, marker):
-    """The global ODE2 coordinates a marker reads (its node's or body's; one for a node-coordinate marker)."""
-    data = mbs.GetMarker(marker)
-    if "nodeNumber" in data:
-        ltg = np.array(mbs.systemData.GetNodeLTGODE2(int(data["nodeNumber"])), dtype=int)
-        if data["markerType"] == "NodeCoordinate" and len(ltg):
-            return ltg[[int(data["coordinate"])]]
-        return ltg
-    body = data.get("bodyNumber", data.get("objectNumber"))
-    if body is None:
-        raise ModelError(f"linearize: load marker {marker} (Marker{data['markerType']}) has neither a node nor a body")
-    return np.array(mbs.systemData.GetObjectLTGODE2(int(body)), dtype=int)
-
-
-class _Load(NamedTuple):
-    number: int
-    rows: np.ndarray
-    user_function: bool
-
-
-class Jacobians(NamedTuple):
-    """K = -df/dq and D = -df/dq' of the closed loop, with the parts the classical analysis leaves out.
-
-    ``K_open``, ``D_open``: what exumodal's controllers and the state dependence
-    of load user functions add (``K - K_open`` is the mechanics only);
-    ``K_user``, ``D_user``: the load user functions' part of that alone, for
-    the check that it is all there; ``errors``: estimates (2-norm bounds) of
-    the errors the differences leave in K and D.
-    """
-
-    K: object
-    D: object
-    K_open: object
-    D_open: object
-    K_user: object
-    D_user: object
-    errors: tuple
-
-
-class SparseAssembly:
-    """M, D, K, G and their stiffness terms of an Exudyn system as sparse matrices, at the model's current state.
-
-    Parameters
-    ----------
-    model : ExudynModel
-        The system, entered and set to the operating point (sparse settings).
-    table : ObjectTable
-        Its objects.
-    """
-
-    def __init__(self, model, table):
-        self.model, self.mbs = model, model.mbs
-        self.table = table
-        self.n = self.table.n
-        self.controllers = frozenset(int(controller.feedback) for controller in controllers_of(self.mbs))
-        self._loads = self._differentiated_loads()
+    def mass_matrix(self):
+        """M(q), n x n, at the current state."""
+        return self._assembled(self._local_matrices(ITEM.MassMatrix))
 
     def constraint_jacobian(self):
-        """C_q (m x n) of the algebraic equations."""
-        m = self.model.n_constraints
+        """C_q (m x n) of the algebraic equations at the current state."""
+        model = self.model
         rows, columns, values = [], [], []
-        for index, ltg, _ in (self.table.objects[i] for i in self.table.constraints):
-            local = self.table.compute(index, _ITEM.ConstraintJacobian)().reshape(-1, len(ltg))
-            ae = np.array(self.mbs.systemData.GetObjectLTGAE(int(index)), dtype=int)
+        for number in model.constraint_objects:
+            ltg = self._objects[number][1]
+            local = self._compute(number, ITEM.ConstraintJacobian)().reshape(-1, len(ltg))
+            ae = model.object_equations(number)
             if local.shape[0] != len(ae):
-                raise ModelError(f"linearize: constraint object {int(index)} has {len(ae)} algebraic equations but a Jacobian of {local.shape[0]} rows")
+                raise ModelError(f"{model.owner}: constraint object {number} has {len(ae)} algebraic equations but a Jacobian of {local.shape[0]} rows")
             rows.append(np.repeat(ae, len(ltg)))
             columns.append(np.tile(ltg, len(ae)))
             values.append(local.ravel())
-        q = np.asarray(self.mbs.systemData.GetODE2Coordinates(CURRENT))
-        for ae, ltg, reference in self.table.euler_parameters:
+        q = model.coordinates()
+        for ae, ltg, reference in self._euler_parameters:
             rows.append(np.full(len(ltg), ae))
             columns.append(ltg)
             values.append(2.0 * (reference + q[ltg]))
-        return _sparse(rows, columns, values, (m, self.n))
+        return _sparse(rows, columns, values, (model.info.n_constraints, self.n))
 
-    def stiffness_and_damping(self):
-        """K = -df/dq, D = -df/dq' (objects, controllers, loads) of the closed loop and its open-loop parts (:class:`Jacobians`)."""
+    def jacobians(self, point):
+        """K = -df/dq, D = -df/dq' (objects, controllers, loads) of the closed loop at ``point`` and its open-loop parts
+        (:class:`.evaluation.Jacobians`)."""
+        with self.model.session(point, sparse=True):
+            return self._jacobians()
+
+    def _jacobians(self):
         shape = (self.n, self.n)
+        controllers = self.model.info.controller_objects
         (K, K_controllers), (D, D_controllers) = (
-            (self.table.assembled(local), self.table.assembled([entry for entry in local if entry[0] in self.controllers]))
-            for local in (self.table.local_matrices(what) for what in (_ITEM.JacobianODE2, _ITEM.JacobianODE2_t))
+            (self._assembled(local), self._assembled([entry for entry in local if entry[0] in controllers]))
+            for local in (self._local_matrices(what) for what in (ITEM.JacobianODE2, ITEM.JacobianODE2_t))
         )
         # objects without analytic Jacobians: their LHS differentiated here (Exudyn's own system Jacobian does that);
         # one probe of coordinates and velocities together first drops the constant ones (a point mass's zero LHS)
-        pairs = ((_ITEM.JacobianODE2, "coordinates"), (_ITEM.JacobianODE2_t, "velocities"))
-        lacking = _changing(self.model, self.table.lhs_items(without=[jacobian for jacobian, _ in pairs]), "coordinates", "velocities")
+        pairs = ((ITEM.JacobianODE2, "coordinates"), (ITEM.JacobianODE2_t, "velocities"))
+        lacking = _changing(self.model, self._lhs_items(without=[jacobian for jacobian, _ in pairs]), "coordinates", "velocities")
         K_lhs, D_lhs = (
-            item_derivatives(self.model, _changing(self.model, [item for item in lacking if not self.table.offers(item.number, jacobian)], by), by, shape)
+            item_derivatives(self.model, _changing(self.model, [item for item in lacking if not self._offers(item.number, jacobian)], by), by, shape)
             for jacobian, by in pairs
         )
         user = [load for load in self._loads if load.user_function]
-        with without_load_user_functions(self.mbs, [load.number for load in user]):
+        with self.model.without_load_user_functions([load.number for load in user]):
             K_passive, D_passive = self._load_jacobians(self._loads, dependencies=False)
         K_loads, D_loads = self._load_jacobians(self._loads, dependencies=True) if user else (K_passive, D_passive)
-        numerical_parts = (K_lhs + K_loads, D_lhs + D_loads)
+        numerical_parts = (D_lhs + D_loads, K_lhs + K_loads)
         errors = tuple(DIFFERENCE_ACCURACY * scipy.sparse.linalg.norm(A) for A in numerical_parts)
         K_user, D_user = K_loads - K_passive, D_loads - D_passive
-        return Jacobians(K + numerical_parts[0], D + numerical_parts[1], K_controllers + K_user, D_controllers + D_user, K_user, D_user, errors)
+        K, D = K + numerical_parts[1], D + numerical_parts[0]
+        return Jacobians(K, D, K_controllers + K_user, D_controllers + D_user, K_user, D_user, errors, errors)
 
     def constraint_stiffness(self, multipliers):
         """d(C_q^T lambda)/dq with lambda fixed: the stiffness of preloaded constraints (Exudyn's Jacobians leave it out)."""
         multipliers = np.asarray(multipliers, dtype=float)
-        self.mbs.systemData.SetAECoordinates(multipliers, CURRENT)
-        items = self.table.items(_ITEM.ReactionForces)
-        ltgs = [ltg for _, ltg, _ in self.table.euler_parameters]
-        normalizations = _sparse(ltgs, ltgs, [np.full(len(ltg), 2.0 * multipliers[ae]) for ae, ltg, _ in self.table.euler_parameters], (self.n, self.n))
-        return item_derivatives(self.model, items, "coordinates", (self.n, self.n)) + normalizations
+        self.model.set_multipliers(multipliers)
+        reactions = self._items(ITEM.ReactionForces)
+        ltgs = [ltg for _, ltg, _ in self._euler_parameters]
+        normalizations = _sparse(ltgs, ltgs, [np.full(len(ltg), 2.0 * multipliers[ae]) for ae, ltg, _ in self._euler_parameters], (self.n, self.n))
+        return item_derivatives(self.model, reactions, "coordinates", (self.n, self.n)) + normalizations
 
     def inertia_stiffness(self, accelerations):
         """d(M(q) a)/dq with the accelerations a fixed, for the objects whose mass matrix changes with q."""
         a = np.asarray(accelerations, dtype=float)
-        items = self.table.items(_ITEM.MassMatrix)
+        items = self._items(ITEM.MassMatrix)
         moving = [item._replace(value=lambda item=item: item.value() @ a[item.rows]) for item in _changing(self.model, items, "coordinates")]
         return item_derivatives(self.model, moving, "coordinates", (self.n, self.n))
 
     # --- loads ------------------------------------------------------------------------------------------
 
+    def _marker_coordinates(self, marker):
+        """The global ODE2 coordinates a marker reads (its node's or body's; one for a node-coordinate marker)."""
+        data = self.model.marker(marker)
+        if "nodeNumber" in data:
+            ltg = self.model.info.node_coordinates[int(data["nodeNumber"])]
+            if data["markerType"] == "NodeCoordinate" and len(ltg):
+                return ltg[[int(data["coordinate"])]]
+            return ltg
+        body = data.get("bodyNumber", data.get("objectNumber"))
+        if body is None:
+            raise ModelError(f"{self.model.owner}: load marker {marker} (Marker{data['markerType']}) has neither a node nor a body")
+        return self._objects[int(body)][1]
+
     def _differentiated_loads(self):
-        """The loads whose generalized force can change with the state: all but constant LoadCoordinates."""
-        mbs = self.mbs
-        user = set(user_function_loads(mbs))
+        """The loads whose generalized force can change with the state: all but constant LoadCoordinates (a
+        controller's saturation is one: its user function is left out of every Jacobian)."""
+        user = set(self.model.info.feedback_loads)
         loads = []
-        for number in range(mbs.systemData.NumberOfLoads()):
-            data = mbs.GetLoad(number)
+        for number in range(self.model.n_loads):
+            data = self.model.load(number)
             if data["loadType"] == "Coordinate" and number not in user:
                 continue  # value times a constant coordinate direction
-            rows = marker_coordinates(mbs, int(data["markerNumber"]))
+            rows = self._marker_coordinates(int(data["markerNumber"]))
             if len(rows):
                 loads.append(_Load(number, rows, number in user))
         return loads
@@ -439,7 +409,7 @@ class SparseAssembly:
         shape = (self.n, self.n)
         if not loads:
             return scipy.sparse.csr_array(shape), scipy.sparse.csr_array(shape)
-        objects = self.table.lhs_items(rows=np.concatenate([load.rows for load in loads]))
+        objects = self._lhs_items(rows=np.concatenate([load.rows for load in loads]))
         contribution = lambda: self._load_contribution(objects)  # noqa: E731
         results = []
         for by in ("coordinates", "velocities"):
@@ -461,16 +431,15 @@ class SparseAssembly:
         """
         state = _State(self.model, by)
         x0 = state.x0
-        value = lambda: np.atleast_1d(np.asarray(self.mbs.GetLoadValues(load), dtype=float))  # noqa: E731
-        reference = value()
-        rng = np.random.default_rng(_SEED + load)
+        reference = self.model.load_values(load)
+        rng = random_generator(load)
         change = _PROBE * np.maximum(1.0, np.abs(x0)) * rng.uniform(0.5, 1.0, len(x0)) * rng.choice([-1.0, 1.0], len(x0))
 
         def reads(candidates):
             x = x0.copy()
             x[candidates] += change[candidates]
             state.set(x)
-            return not np.array_equal(value(), reference)
+            return not np.array_equal(self.model.load_values(load), reference)
 
         found, pending = [], [np.arange(len(x0))]
         try:
@@ -488,18 +457,18 @@ class SparseAssembly:
         return np.array(sorted(found), dtype=int)
 
 
-def _column_derivatives(state, pattern, evaluate, shape):
-    """d evaluate / d x on a known pattern {column: rows}, columns coloured so that no two in a group share a row."""
-    columns = sorted(pattern)
-    rows_of = [np.array(sorted(pattern[c]), dtype=int) for c in columns]
-    rows, cols, values = [], [], []
-    center = evaluate()
-    for group in _colouring(rows_of):
-        perturbed = np.array([columns[i] for i in group], dtype=int)
-        steps = state.steps(perturbed)
-        derivative = state.stencil(perturbed, steps, evaluate, center)
-        for k, i in enumerate(group):
-            rows.append(rows_of[i])
-            cols.append(np.full(len(rows_of[i]), perturbed[k]))
-            values.append(derivative[rows_of[i]] / steps[k])
-    return _sparse(rows, cols, values, shape)
+def _point_mass(data, number):
+    """The constant mass matrix of a point mass or of a 2-D rigid body with its centre of mass at its node (``data``:
+    the object's parameters)."""
+    kind = data["objectType"]
+    if kind == "RigidBody2D":
+        if np.any(np.asarray(data.get("centerOfMass", (0.0, 0.0))) != 0.0):
+            raise ModelError(
+                f"linearize: object {number} (ObjectRigidBody2D) has its centre of mass off its node, whose mass matrix "
+                "Exudyn 1.13 does not give per object; linearize it with sparse=False"
+            )
+        diagonal = [data["mass"], data["mass"], data["inertia"]]
+    else:
+        diagonal = [data["mass"]] * _POINT_MASSES[kind]
+    matrix = np.diag(np.asarray(diagonal, dtype=float))
+    return lambda: matrix

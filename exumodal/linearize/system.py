@@ -7,7 +7,7 @@ import numpy as np
 import scipy.sparse
 
 from ..checks import nonnegative_number, real_number
-from ..errors import ParameterError
+from ..errors import InputTypeError, ParameterError
 
 
 class CoordinateLabel(NamedTuple):
@@ -65,6 +65,57 @@ def _labels(owner, name, labels, count, default):
     return tuple(CoordinateLabel(*label) for label in labels)
 
 
+#: how an operating point was found
+ORIGINS = ("initial", "static", "given")
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A state of an Exudyn system to linearize about, in Exudyn's global coordinates.
+
+    Parameters
+    ----------
+    coordinates, velocities : array_like
+        The ODE2 coordinates (displacements from the reference configuration,
+        as Exudyn stores them) and their velocity coordinates, one per global
+        ODE2 coordinate.
+    time : float, optional
+        The time [s] (loads that are functions of time are evaluated at it).
+    first_order : array_like, optional
+        The first-order (ODE1) coordinates, one per global ODE1 coordinate;
+        default none.
+    origin : str, optional
+        How it was found: ``"initial"`` (the system's initial state),
+        ``"static"`` (the static equilibrium under the model's loads) or
+        ``"given"`` (default).
+    """
+
+    coordinates: np.ndarray
+    velocities: np.ndarray
+    time: float = 0.0
+    first_order: np.ndarray = None
+    origin: str = "given"
+
+    def __post_init__(self):
+        owner = "OperatingPoint"
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen dataclass)
+        for name in ("coordinates", "velocities", "first_order"):
+            value = np.zeros(0) if getattr(self, name) is None else getattr(self, name)
+            put(name, frozen_array(owner, name, value, (np.size(value),)))
+        if self.velocities.shape != self.coordinates.shape:
+            raise ParameterError(f"{owner}: velocities must have shape {self.coordinates.shape} as the coordinates, got {self.velocities.shape}")
+        put("time", real_number(owner, "time", self.time))
+        if self.origin not in ORIGINS:
+            raise ParameterError(f"{owner}: origin must be one of {ORIGINS}, got {self.origin!r}")
+
+    def checked(self, owner, info):
+        """This point, checked to fit a model (``info``: its :class:`.model.ModelInfo`)."""
+        for name, size in (("coordinates", info.n), ("velocities", info.n), ("first_order", info.n_first_order)):
+            if getattr(self, name).shape != (size,):
+                raise ParameterError(f"{owner}: the operating point's {name} must have shape ({size},) for this model, got {getattr(self, name).shape}")
+        return self
+
+
 @dataclass(frozen=True)
 class LinearizedSystem:
     """The linearized equations M q'' + D q' + K q = 0 about an operating point.
@@ -117,6 +168,11 @@ class LinearizedSystem:
     controller_states : array_like of bool, optional
         Per model coordinate, whether it is a controller state (massless, in
         the controller's own units); default none.
+    operating_point : OperatingPoint, optional
+        The Exudyn state it was linearized about and how that was found, in
+        all of Exudyn's coordinates (:func:`exumodal.linearize` sets it; rows
+        a linearization leaves out, a classical analysis's controller states,
+        are in it); default None: not known.
     """
 
     M: np.ndarray
@@ -134,6 +190,7 @@ class LinearizedSystem:
     is_equilibrium: bool = True
     uncertainty: float = 0.0
     controller_states: np.ndarray = None
+    operating_point: OperatingPoint = None
 
     def __post_init__(self):
         owner = "LinearizedSystem"
@@ -175,6 +232,8 @@ class LinearizedSystem:
             raise ParameterError(f"{owner}: controller_states must have one entry per model coordinate ({n_model}), got shape {mask.shape}")
         mask.setflags(write=False)
         put("controller_states", mask)
+        if self.operating_point is not None and not isinstance(self.operating_point, OperatingPoint):
+            raise InputTypeError(f"{owner}: operating_point must be an OperatingPoint or None, got {type(self.operating_point).__name__}")
 
     def without_coordinates(self, mask):
         """The system without the model coordinates of ``mask`` (bool per model coordinate), which nothing else may touch.
@@ -204,6 +263,7 @@ class LinearizedSystem:
             is_equilibrium=self.is_equilibrium,
             uncertainty=self.uncertainty,
             controller_states=self.controller_states[keep_model],
+            operating_point=self.operating_point,
         )
 
     def to_statespace(self, *, inputs, outputs, name=None):

@@ -1,7 +1,7 @@
 """exumodal in Rerun: plots of a run, its 3-D scene, animated mode shapes, default blueprints.
 
 - :mod:`.streams`: files, the ``time`` timeline, checked entity paths, the default blueprint;
-- :mod:`.names`: coordinate names after the Exudyn items;
+- :mod:`.names`: names as entity-path parts (the coordinates' names: :func:`exumodal.linearize.coordinate_names`);
 - :mod:`.plots`: time series (one multi-scalar entity per group);
 - :mod:`.scene`: the 3-D scene evaluated by Exudyn;
 - :mod:`.modes`: animated mode shapes;
@@ -10,8 +10,8 @@
 - :mod:`.blueprints`: the default views.
 """
 
+from ..linearize import coordinate_names
 from .modes import log_modes
-from .names import coordinate_names
 from .runs import RunLog
 from .scene import Scene
 from .streams import APPLICATION_ID, add_views, disabled, entity_path, open_file, recording_stream, rerun_enabled, time_column

@@ -3,10 +3,9 @@
 import numpy as np
 
 from ..controllers import controllers_of
-from ..linearize import global_index
+from ..linearize import coordinate_names, global_index
 from .blueprints import log_view_coordinates, run_layout
 from .modes import log_mode_shapes
-from .names import coordinate_names
 from .plots import SignalLog
 from .scene import Scene
 from .streams import add_views, time_column
