@@ -70,11 +70,6 @@ class IdentifiedModes(Frequencies):
     singular_values: np.ndarray
     residual: float
 
-    @property
-    def damping_ratios(self):
-        """-Re lambda / |lambda| per mode."""
-        return -self.eigenvalues.real / np.abs(self.eigenvalues) + 0.0  # no -0.0
-
 
 def _real_array(owner, name, value, ndims):
     """``value`` as a float array with ndim in ``ndims``, all finite, or raise naming ``name``."""

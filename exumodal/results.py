@@ -9,8 +9,21 @@ import numpy as np
 KINDS = ("oscillatory", "overdamped", "rigid", "unstable")
 
 
+def damping_ratio(eigenvalues):
+    """The damping ratio zeta = -Re lambda / |lambda| of each eigenvalue lambda [1/s]: the one definition exumodal uses.
+
+    0 for lambda = 0 (a rigid-body mode, whose ratio is undefined), NaN for NaN
+    (a missing mode); never -0.0. An array of the eigenvalues' shape (a scalar's
+    is 0-d: ``float()`` it).
+    """
+    values = np.asarray(eigenvalues, dtype=complex)
+    magnitude = np.abs(values)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(magnitude == 0, 0.0, -values.real / magnitude) + 0.0
+
+
 class Frequencies:
-    """Frequencies of the modes of a class with an ``eigenvalues`` array (lambda [1/s] per mode)."""
+    """Frequencies and damping ratios of the modes of a class with an ``eigenvalues`` array (lambda [1/s] per mode)."""
 
     @property
     def natural_frequencies(self):
@@ -31,6 +44,11 @@ class Frequencies:
     def damped_frequencies_hz(self):
         """|Im lambda| / 2 pi [Hz] per mode."""
         return self.damped_frequencies / (2.0 * np.pi)
+
+    @property
+    def damping_ratios(self):
+        """zeta = -Re lambda / |lambda| per mode (:func:`damping_ratio`: 0 for a rigid-body mode's lambda = 0)."""
+        return damping_ratio(self.eigenvalues)
 
     def __len__(self):
         return len(self.eigenvalues)
@@ -113,6 +131,12 @@ class ModalResult(Frequencies):
         modes' participation factors (:mod:`exumodal.participation`): near 0
         a structural mode, near 1 a mode of the controllers (a slow
         integrator); None without controller states.
+    operating_point : OperatingPoint or None
+        The Exudyn state the modes are about (the linearization's: what
+        :func:`exumodal.log_modes` animates them about); None where the
+        linearization did not say (one built by hand).
+    solver : str or None
+        The solver that found them: ``"dense"``, ``"arnoldi"`` or ``"slepc"``.
     """
 
     eigenvalues: np.ndarray
@@ -125,19 +149,13 @@ class ModalResult(Frequencies):
     is_equilibrium: bool = True
     band: Band = None
     controller_participation: np.ndarray = None
+    operating_point: object = None
+    solver: str = None
 
     def __post_init__(self):
         for name in ("condition_numbers", "error_bounds"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, np.full(len(self.eigenvalues), np.nan))
-
-    @property
-    def damping_ratios(self):
-        """-Re lambda / |lambda| per mode; 0 for rigid-body modes (lambda = 0)."""
-        ratios = np.zeros(len(self.eigenvalues))
-        moving = np.array([kind != "rigid" for kind in self.kinds], dtype=bool)
-        ratios[moving] = -self.eigenvalues[moving].real / np.abs(self.eigenvalues[moving])
-        return ratios + 0.0  # no -0.0 for undamped modes
 
     @property
     def is_stable(self):

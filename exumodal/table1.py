@@ -15,6 +15,7 @@ import exudyn as exu
 from .rerun import open_file
 from .eigen import modal_analysis
 from .models import one_dof
+from .results import damping_ratio
 from .verify import verify
 
 #: (a) and (b) must agree this closely (frequency relative, damping ratio absolute)
@@ -94,7 +95,7 @@ def _row(scenario, stream):
     modal, transient = run.modal, run.comparisons[0].identified
     f_modal, zeta_modal = float(modal.damped_frequencies_hz[0]), float(modal.damping_ratios[0])
     f_transient = 1.0 / run.period
-    zeta_transient = -transient.real / abs(transient) + 0.0  # no -0.0
+    zeta_transient = float(damping_ratio(transient))
     return dict(
         scenario=scenario.name,
         k=scenario.k,

@@ -8,8 +8,8 @@ import scipy.optimize
 from .eigen import solve_modes
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
-from .linearize import coordinate_labels, linearize
-from .rerun import coordinate_names
+from .results import damping_ratio
+from .linearize import coordinate_labels, coordinate_names, linearize
 from .transient import TimeHistory, simulate
 
 # an identified mode whose amplitude is below this fraction of the largest is not excited (or is round-off)
@@ -28,10 +28,6 @@ DAMPING_TOLERANCE = 1e-3
 
 #: the reason of a predicted mode the transient does not excite (its verdict), see :func:`modal_excitation`
 NOT_EXCITED = "not excited"
-
-
-def _zeta(value):
-    return -value.real / abs(value) + 0.0
 
 
 @dataclass(frozen=True)
@@ -64,7 +60,7 @@ class ModeComparison:
         """zeta transient - zeta modal, or None."""
         if self.identified is None or self.modal is None:
             return None
-        return _zeta(self.identified) - _zeta(self.modal)
+        return float(damping_ratio(self.identified) - damping_ratio(self.modal))
 
     @property
     def is_excited(self):
@@ -151,7 +147,7 @@ class Verification:
                 cells.append(f"{'':>14}" if value is None else f"{abs(value.imag) / (2 * np.pi):>14.8g}")
             cells.append(f"{'':>10}" if c.frequency_error is None else f"{c.frequency_error:>10.2e}")
             for value, width in ((c.modal, 10), (c.identified, 14)):
-                cells.append(f"{'':>{width}}" if value is None else f"{_zeta(value):>{width}.6f}")
+                cells.append(f"{'':>{width}}" if value is None else f"{float(damping_ratio(value)):>{width}.6f}")
             cells.append(f"{'':>10}" if c.damping_error is None else f"{c.damping_error:>10.2e}")
             rows.append("  ".join(cells + [c.verdict]))
         if self.period is not None:

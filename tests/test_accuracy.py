@@ -26,6 +26,7 @@ made inexact on purpose: the eigenvalues the solver returns are moved by a known
 judges them (``inexact`` below), so that the residual is 1e7 above round-off and deterministic.
 """
 
+import dataclasses
 import math
 import re
 import sys
@@ -192,12 +193,12 @@ def inexact(monkeypatch, relative):
         return values * (1.0 + relative(values))
 
     def dense_eigenpairs(lin):
-        pencil, to_coordinates, (values, right, left) = dense(lin)
-        return pencil, to_coordinates, (moved(values), right, left)
+        pairs = dense(lin)
+        return dataclasses.replace(pairs, eigenvalues=moved(pairs.eigenvalues))
 
     def arnoldi_eigenpairs(*args):
-        pencil, selection, values, right, left, far, band = arnoldi(*args)
-        return pencil, selection, moved(values), right, left, far, band
+        pairs = arnoldi(*args)
+        return dataclasses.replace(pairs, eigenvalues=moved(pairs.eigenvalues))
 
     monkeypatch.setattr(module, "dense_eigenpairs", dense_eigenpairs)
     monkeypatch.setattr(module, "arnoldi_eigenpairs", arnoldi_eigenpairs)
@@ -454,9 +455,8 @@ def test_hoelder_bound_of_a_split_double_root(monkeypatch, split):
     original = module.dense_eigenpairs
 
     def split_root(lin):
-        pencil, to_coordinates, _ = original(lin)
         vectors = np.ones((1, 2), dtype=complex)  # n = 1: x = y = 1
-        return pencil, to_coordinates, (np.array([root - split, root + split], dtype=complex), vectors, vectors)
+        return dataclasses.replace(original(lin), eigenvalues=np.array([root - split, root + split], dtype=complex), right=vectors, left=vectors)
 
     monkeypatch.setattr(module, "dense_eigenpairs", split_root)
     result = exumodal.solve_modes(exumodal.LinearizedSystem(M=[[m]], D=[[c]], K=[[k]]))

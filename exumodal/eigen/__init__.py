@@ -20,6 +20,7 @@ from ..linearize import LinearizedSystem, linearize
 from ..participation import controller_participation
 from ..results import ModalResult
 from .dense import constraint_basis, dense_eigenpairs
+from .factorization import METHODS
 from .pencil import classified, normalized, orthogonalize_repeated
 from .sparse import RIGID_ADVICE, SMALL, arnoldi_eigenpairs, constraint_residuals
 
@@ -29,31 +30,76 @@ _RELIABLE = 1e-8
 SOLVERS = ("auto", "dense", "arnoldi", "slepc")
 #: what ``which=`` may be
 WHICH = ("smallest", "nearest")
+#: the keyword arguments of :func:`solve_modes` but ``n_modes``: what ``modal_analysis(solve_options=)`` and
+#: ``sweep(solve_options=)`` pass on
+SOLVE_OPTIONS = ("sigma", "which", "solver", "factorization", "threads")
 
-__all__ = ["SOLVERS", "WHICH", "constraint_basis", "modal_analysis", "solve_modes"]
+__all__ = ["SOLVERS", "SOLVE_OPTIONS", "WHICH", "check_solve_options", "constraint_basis", "modal_analysis", "solve_modes"]
 
 
-def _checked_choice(name, value, choices):
+def _checked_choice(owner, name, value, choices):
     if not isinstance(value, str):
-        raise InputTypeError(f"solve_modes: {name} must be one of {choices}, got {value!r} ({type(value).__name__})")
+        raise InputTypeError(f"{owner}: {name} must be one of {choices}, got {value!r} ({type(value).__name__})")
     if value not in choices:
-        raise ParameterError(f"solve_modes: {name} must be one of {choices}, got {value!r}")
+        raise ParameterError(f"{owner}: {name} must be one of {choices}, got {value!r}")
     return value
 
 
-def _checked_sigma(sigma, which):
+def _checked_sigma(owner, sigma, which):
     if sigma is None:
         if which == "nearest":
-            raise ParameterError("solve_modes: which='nearest' needs a shift sigma (a complex number, e.g. 2j * pi * f for modes near f Hz)")
+            raise ParameterError(f"{owner}: which='nearest' needs a shift sigma (a complex number, e.g. 2j * pi * f for modes near f Hz)")
         return None
     if isinstance(sigma, bool) or not isinstance(sigma, (int, float, complex, np.number)):
-        raise InputTypeError(f"solve_modes: sigma must be a number, got {sigma!r} ({type(sigma).__name__})")
+        raise InputTypeError(f"{owner}: sigma must be a number, got {sigma!r} ({type(sigma).__name__})")
     sigma = complex(sigma)
-    real_number("solve_modes", "sigma.real", sigma.real)
-    real_number("solve_modes", "sigma.imag", sigma.imag)
+    real_number(owner, "sigma.real", sigma.real)
+    real_number(owner, "sigma.imag", sigma.imag)
     # the modes of real matrices come in conjugate pairs: a shift below the real axis finds the same ones
     sigma = sigma.conjugate() if sigma.imag < 0 else sigma
     return sigma.real if sigma.imag == 0 else sigma
+
+
+def _checked_options(owner, sigma=None, which="smallest", solver="auto", factorization="superlu", threads=1):
+    """The :data:`SOLVE_OPTIONS` checked (a shift below the real axis mirrored), as a dict."""
+    which = _checked_choice(owner, "which", which, WHICH)
+    return dict(
+        sigma=_checked_sigma(owner, sigma, which),
+        which=which,
+        solver=_checked_choice(owner, "solver", solver, SOLVERS),
+        factorization=_checked_choice(owner, "factorization", factorization, METHODS),
+        threads=None if threads is None else positive_integer(owner, "threads", threads),
+    )
+
+
+def check_solve_options(owner, options):
+    """Check keyword arguments for :func:`solve_modes` (but ``n_modes``) before any solve, as it checks them.
+
+    Parameters
+    ----------
+    owner : str
+        Who passes them on (the start of error messages), e.g. ``"sweep: solve_options"``.
+    options : dict or None
+        Names of :data:`SOLVE_OPTIONS` and their values.
+
+    Returns
+    -------
+    dict
+        ``options`` (empty for None).
+
+    Raises
+    ------
+    InputTypeError, ParameterError
+        For a name solve_modes does not take or a value it refuses.
+    """
+    options = {} if options is None else options
+    if not isinstance(options, dict):
+        raise InputTypeError(f"{owner} must be a dict of solve_modes' keyword arguments, got {type(options).__name__}")
+    unknown = [name for name in options if name not in SOLVE_OPTIONS]
+    if unknown:
+        raise ParameterError(f"{owner}: solve_modes takes no {', '.join(map(repr, unknown))} here; it takes {', '.join(SOLVE_OPTIONS)}")
+    _checked_options(owner, **options)
+    return dict(options)
 
 
 def _distance(eigenvalues, sigma, which):
@@ -127,16 +173,24 @@ def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto
     AccuracyWarning
         If a mode's backward error exceeds 1e-8, or a mode of a constrained
         sparse solve violates its constraints by more than that.
+
+    Examples
+    --------
+    The paper's scenario VI closed: m = 1, c + kd = 12, k + kp = 144.
+
+    >>> import exumodal
+    >>> result = exumodal.solve_modes(exumodal.LinearizedSystem(M=[[1.0]], D=[[12.0]], K=[[144.0]]))
+    >>> result.eigenvalues  # -6 +- 6 sqrt(3) i: one mode per conjugate pair
+    array([-6.+10.39230485j])
+    >>> result.kinds, result.damping_ratios, result.natural_frequencies_hz  # 12 / (2 sqrt(144)), 12 / 2 pi
+    (('oscillatory',), array([0.5]), array([1.90985932]))
     """
     if not isinstance(lin, LinearizedSystem):
         raise InputTypeError(f"solve_modes: lin must be a LinearizedSystem, got {type(lin).__name__}")
     if n_modes is not None:
         n_modes = positive_integer("solve_modes", "n_modes", n_modes)
-    which = _checked_choice("which", which, WHICH)
-    solver = _checked_choice("solver", solver, SOLVERS)
-    sigma = _checked_sigma(sigma, which)
-    if threads is not None:
-        threads = positive_integer("solve_modes", "threads", threads)
+    options = _checked_options("solve_modes", sigma, which, solver, factorization, threads)
+    sigma, which, solver, threads = options["sigma"], options["which"], options["solver"], options["threads"]
     if solver == "auto":
         solver = "arnoldi" if lin.is_sparse else "dense"
     if solver != "dense" and n_modes is None:
@@ -147,78 +201,97 @@ def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=threads):
-        return _solve(lin, n_modes, sigma, which, solver, factorization)
+        # ARPACK needs k < 2n - 1: a small system is solved dense whatever was asked
+        return _solve(lin, n_modes, sigma, which, "dense" if lin.size < SMALL else solver, factorization)
 
 
-def _solve(lin, n_modes, sigma, which, solver, factorization):
-    band, far = None, None
-    if solver == "dense" or lin.size < SMALL:
-        pencil, to_coordinates, (eigenvalues, right, left) = dense_eigenpairs(lin.to_dense())
-    elif solver == "arnoldi":
-        pencil, to_coordinates, eigenvalues, right, left, far, band = arnoldi_eigenpairs(lin.to_sparse(), n_modes, sigma, which, factorization)
-    else:
-        from .slepc import slepc_eigenpairs
+def _eigenpairs(lin, n_modes, sigma, which, solver, factorization):
+    """The :class:`.pencil.Eigenpairs` of ``solver``."""
+    if solver == "dense":
+        return dense_eigenpairs(lin.to_dense())
+    if solver == "arnoldi":
+        return arnoldi_eigenpairs(lin.to_sparse(), n_modes, sigma, which, factorization)
+    from .slepc import slepc_eigenpairs
 
-        pencil, to_coordinates, eigenvalues, right, left, far, band = slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
-    eigenvalues, shapes, left, kinds, bounds, conditions, far, estimates = classified(pencil, eigenvalues, right, left, lin.uncertainty, far)
-    unresolved = np.asarray(kinds) == "rigid"
-    if band is not None and unresolved.any():
-        # zero within its bound: a rigid-body mode or an estimate too ill-conditioned to place; the band ends below it
-        radius = min(band.radius, float(np.abs(estimates[unresolved] - band.center).min()))
-        inside = ~unresolved & (np.abs(estimates - band.center) < radius)
-        if np.count_nonzero(inside & _verified(band.center, radius, eigenvalues, sigma, which)) < (n_modes or 0):
-            raise ModelError(
-                f"solve_modes: {np.count_nonzero(unresolved)} eigenvalue(s) found are zero within their error bounds (up to "
-                f"{bounds[unresolved].max():.1e} 1/s; condition numbers up to {conditions[unresolved].max():.0e}), the nearest "
-                f"|lambda - sigma| = {radius:.6g} 1/s, fewer than {n_modes} modes below them: rigid-body modes, or estimates "
-                "too ill-conditioned to tell from zero (a stiff element on a fine mesh: ask for fewer modes or a shift sigma "
-                f"near the modes you need); {RIGID_ADVICE}"
-            )
-        eigenvalues, shapes, left, kinds = eigenvalues[inside], shapes[:, inside], left[:, inside], kinds[inside]
-        bounds, conditions = bounds[inside], conditions[inside]
-        # the eigenvalues in the disk, each of a pair whose other lies there too (about a complex shift it need not)
-        in_disk = lambda values: np.abs(values - band.center) < radius  # noqa: E731
-        band = band._replace(
-            radius=radius,
-            count=int(np.count_nonzero(in_disk(eigenvalues)) + np.count_nonzero((eigenvalues.imag != 0) & in_disk(eigenvalues.conj()))),
-            check=f"{band.check}; it ends below {np.count_nonzero(unresolved)} estimate(s) zero within their error bounds",
+    return slepc_eigenpairs(lin.to_sparse(), n_modes, sigma, which)
+
+
+def _below_unresolved(modes, band, n_modes, sigma, which):
+    """The modes and band of a sparse solve, the band ended below estimates zero within their error bounds.
+
+    Such an estimate is a rigid-body mode or one too ill-conditioned to place: what lies beyond it is not
+    confirmed. Raises :class:`ModelError` where fewer than ``n_modes`` modes remain below.
+    """
+    unresolved = modes.kinds == "rigid"
+    if not unresolved.any():
+        return modes, band
+    radius = min(band.radius, float(np.abs(modes.estimates[unresolved] - band.center).min()))
+    inside = ~unresolved & (np.abs(modes.estimates - band.center) < radius)
+    if np.count_nonzero(inside & _verified(band.center, radius, modes.eigenvalues, sigma, which)) < (n_modes or 0):
+        raise ModelError(
+            f"solve_modes: {np.count_nonzero(unresolved)} eigenvalue(s) found are zero within their error bounds (up to "
+            f"{modes.bounds[unresolved].max():.1e} 1/s; condition numbers up to {modes.conditions[unresolved].max():.0e}), the nearest "
+            f"|lambda - sigma| = {radius:.6g} 1/s, fewer than {n_modes} modes below them: rigid-body modes, or estimates "
+            "too ill-conditioned to tell from zero (a stiff element on a fine mesh: ask for fewer modes or a shift sigma "
+            f"near the modes you need); {RIGID_ADVICE}"
         )
-    key = _distance(eigenvalues, sigma, which)
-    order = np.lexsort((eigenvalues.real, key))
+    modes = modes.take(inside)
+    # the eigenvalues in the disk, each of a pair whose other lies there too (about a complex shift it need not)
+    in_disk = lambda values: np.abs(values - band.center) < radius  # noqa: E731
+    values = modes.eigenvalues
+    band = band._replace(
+        radius=radius,
+        count=int(np.count_nonzero(in_disk(values)) + np.count_nonzero((values.imag != 0) & in_disk(values.conj()))),
+        check=f"{band.check}; it ends below {np.count_nonzero(unresolved)} estimate(s) zero within their error bounds",
+    )
+    return modes, band
+
+
+def _chosen(modes, band, n_modes, sigma, which):
+    """The indices of the modes to report (the ``n_modes`` first of ``which``), sorted by natural frequency."""
+    values = modes.eigenvalues
+    order = np.lexsort((values.real, _distance(values, sigma, which)))
     if n_modes is not None:
-        if n_modes > len(eigenvalues):
-            raise ParameterError(f"solve_modes: n_modes={n_modes} exceeds the {len(eigenvalues)} modes of this system")
+        if n_modes > len(values):
+            raise ParameterError(f"solve_modes: n_modes={n_modes} exceeds the {len(values)} modes of this system")
         order = order[:n_modes]
         if band is not None:
-            beyond = np.flatnonzero(~_verified(band.center, band.radius, eigenvalues[order], sigma, which))
+            beyond = np.flatnonzero(~_verified(band.center, band.radius, values[order], sigma, which))
             if beyond.size:
                 raise ParameterError(
                     f"solve_modes: only {n_modes - beyond.size} modes lie where every eigenvalue was found ({band}); "
                     f"n_modes={n_modes} needs more: the system has no more finite ones"
                 )
-    # sorted by natural frequency, whichever were chosen
-    order = order[np.lexsort((eigenvalues[order].real, np.abs(eigenvalues[order])))]
-    eigenvalues, shapes, left, kinds = eigenvalues[order], shapes[:, order], left[:, order], tuple(str(kind) for kind in kinds[order])
-    bounds, conditions = bounds[order], conditions[order]
-    shapes = orthogonalize_repeated(eigenvalues, kinds, shapes, pencil)
-    errors = pencil.backward_errors(eigenvalues, shapes)
-    right, left = to_coordinates @ shapes, to_coordinates @ left  # in the linearization's coordinates
-    shapes = normalized(lin.to_model @ right)
+    return order[np.lexsort((values[order].real, np.abs(values[order])))]
+
+
+def _solve(lin, n_modes, sigma, which, solver, factorization):
+    pairs = _eigenpairs(lin, n_modes, sigma, which, solver, factorization)
+    modes, band = classified(pairs, lin.uncertainty), pairs.band
+    if band is not None:
+        modes, band = _below_unresolved(modes, band, n_modes, sigma, which)
+    modes = modes.take(_chosen(modes, band, n_modes, sigma, which))
+    eigenvalues, kinds = modes.eigenvalues, tuple(str(kind) for kind in modes.kinds)
+    shapes = orthogonalize_repeated(eigenvalues, kinds, modes.right, pairs.pencil)
+    errors = pairs.pencil.backward_errors(eigenvalues, shapes)
+    right, left = pairs.to_coordinates @ shapes, pairs.to_coordinates @ modes.left  # in the linearization's coordinates
     # the sparse solvers' constraints are bordered, not eliminated: each mode's G x is checked
     _warn_unreliable(errors, None if band is None else constraint_residuals(lin.constraint_jacobian, right))
     with np.errstate(divide="ignore", invalid="ignore"):
-        relative_conditions = np.where(eigenvalues != 0, conditions / np.abs(eigenvalues), np.inf)
+        relative_conditions = np.where(eigenvalues != 0, modes.conditions / np.abs(eigenvalues), np.inf)
     return ModalResult(
         eigenvalues=eigenvalues,
-        shapes=np.asarray(shapes),
+        shapes=np.asarray(normalized(lin.to_model @ right)),
         backward_errors=errors,
         kinds=kinds,
         labels=lin.model_labels,
         condition_numbers=relative_conditions,
-        error_bounds=bounds,
+        error_bounds=modes.bounds,
         is_equilibrium=lin.is_equilibrium,
         band=band,
         controller_participation=controller_participation(lin, eigenvalues, right, left),
+        operating_point=lin.operating_point,
+        solver=solver,
     )
 
 
@@ -241,7 +314,7 @@ def _warn_unreliable(errors, constraint_residuals):
             )
 
 
-def modal_analysis(mbs, n_modes=None, **linearize_kwargs):
+def modal_analysis(mbs, n_modes=None, *, solve_options=None, **linearize_kwargs):
     """Linearize an Exudyn system and solve its damped modes.
 
     Parameters
@@ -251,6 +324,9 @@ def modal_analysis(mbs, n_modes=None, **linearize_kwargs):
     n_modes : int, optional
         Number of modes of lowest natural frequency to return; default all,
         a dense problem (the linearization then defaults to ``sparse=False``).
+    solve_options : dict, optional
+        Passed to :func:`solve_modes` (:data:`SOLVE_OPTIONS`: ``sigma``,
+        ``which``, ``solver``, ``factorization``, ``threads``).
     **linearize_kwargs
         Passed to :func:`exumodal.linearize` (e.g. ``include_controllers``, ``sparse``).
 
@@ -258,5 +334,6 @@ def modal_analysis(mbs, n_modes=None, **linearize_kwargs):
     -------
     ModalResult
     """
+    solve_options = check_solve_options("modal_analysis: solve_options", solve_options)
     linearize_kwargs.setdefault("sparse", None if n_modes else False)
-    return solve_modes(linearize(mbs, **linearize_kwargs), n_modes=n_modes)
+    return solve_modes(linearize(mbs, **linearize_kwargs), n_modes=n_modes, **solve_options)

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import ModelError
-from .pencil import Pencil
+from .pencil import Eigenpairs, Pencil
 
 # |mu| above this (in the scaled problem, where finite eigenvalues are O(1)) is infinite
 _INFINITE = 1e10
@@ -75,14 +75,12 @@ def quadratic_eigenpairs(pencil):
 
 
 def dense_eigenpairs(lin):
-    """All finite eigenvalues of a (dense) linearized system with right and left eigenvectors.
-
-    Returns the pencil they belong to (in the constraints' null-space coordinates) and the map of
-    its eigenvectors to the linearization's coordinates.
+    """All finite eigenvalues of a (dense) linearized system with right and left eigenvectors (:class:`Eigenpairs`
+    of the pencil in the constraints' null-space coordinates, mapped to the linearization's by the null space's basis).
     """
     basis = constraint_basis(lin.constraint_jacobian)
     if basis.shape[1] == 0:
         raise ModelError("solve_modes: the constraints leave no degree of freedom")
     pencil = Pencil(*(basis.T @ A @ basis for A in (lin.M, lin.D, lin.K)))
     _check_pencil(pencil, lin.labels if lin.constraint_jacobian.shape[0] == 0 else None)
-    return pencil, basis, quadratic_eigenpairs(pencil)
+    return Eigenpairs(pencil, basis, *quadratic_eigenpairs(pencil))

@@ -10,9 +10,13 @@ bound, and it is real when Im lambda is within it. A defective zero (a free
 body's double root) has an unbounded condition number and is zero.
 """
 
+from dataclasses import dataclass, fields
+
 import numpy as np
 import scipy.linalg
 import scipy.sparse
+
+from ..numerics import random_generator
 
 # eigenvalues closer than this (relative) are repeated: their shapes are made M-orthogonal
 _REPEATED = 1e-8
@@ -30,7 +34,7 @@ def norm_2(A):
         return float(scipy.linalg.norm(A, 2)) if A.size else 0.0
     if not A.nnz:
         return 0.0
-    vector = np.random.default_rng(20261213).standard_normal(A.shape[1])
+    vector = random_generator().standard_normal(A.shape[1])
     estimate = 0.0
     for _ in range(200):
         vector = A.T @ (A @ vector)
@@ -72,6 +76,55 @@ class Pencil:
         denominator = np.abs(np.sum(left.conj() * derivative, axis=0))
         numerator = self._weight(eigenvalues) * np.linalg.norm(right, axis=0) * np.linalg.norm(left, axis=0)
         return np.divide(numerator, denominator, out=np.full_like(numerator, np.inf), where=denominator > 0)
+
+
+@dataclass(frozen=True)
+class Eigenpairs:
+    """What a solver returns: eigenvalues of a pencil with their right and left eigenvectors.
+
+    ``to_coordinates`` maps the pencil's eigenvectors to the linearization's
+    coordinates (a constraint null-space basis, or a selection from a
+    bordered pencil); ``far`` is per eigenvalue a lower bound of its distance
+    to those not computed, and ``band`` (a :class:`exumodal.results.Band`)
+    where every eigenvalue was found: both None where all were computed.
+    """
+
+    pencil: Pencil
+    to_coordinates: object
+    eigenvalues: np.ndarray
+    right: np.ndarray
+    left: np.ndarray
+    far: np.ndarray = None
+    band: object = None
+
+
+@dataclass(frozen=True)
+class JudgedModes:
+    """One entry per mode to report (one per conjugate pair, every real eigenvalue), judged by its own accuracy.
+
+    ``eigenvalues`` with proven zeros set to 0 and proven real ones made real;
+    ``right``, ``left`` their eigenvectors (columns); ``kinds``, ``bounds``
+    (error bounds [1/s]) and absolute ``conditions``; ``far`` as in
+    :class:`Eigenpairs` (inf where all were computed); ``estimates`` the
+    eigenvalues as computed.
+    """
+
+    eigenvalues: np.ndarray
+    right: np.ndarray
+    left: np.ndarray
+    kinds: np.ndarray
+    bounds: np.ndarray
+    conditions: np.ndarray
+    far: np.ndarray
+    estimates: np.ndarray
+
+    def __len__(self):
+        return len(self.eigenvalues)
+
+    def take(self, index):
+        """The modes ``index`` selects (a mask or indices), in its order."""
+        picked = {f.name: getattr(self, f.name) for f in fields(self)}
+        return JudgedModes(**{name: value[:, index] if value.ndim == 2 else value[index] for name, value in picked.items()})
 
 
 def normalized(shapes):
@@ -138,24 +191,22 @@ def _error_bounds(eigenvalues, first_order, far=None):
     return np.maximum(np.minimum(first_order, hoelder), _BOUND_SAFETY * _EPS * np.abs(eigenvalues))
 
 
-def classified(pencil, eigenvalues, right, left, uncertainty, far=None):
-    """Eigenvalues with proven zeros set to 0 and proven real ones made real, their kinds, bounds and conditions.
+def classified(pairs, uncertainty):
+    """The :class:`JudgedModes` of solved :class:`Eigenpairs`: kinds, error bounds and conditions of each.
 
     Each computed eigenvalue's first-order error bound is its condition number
     times its backward error, or the matrices' own uncertainty where that is
     larger (widened by :data:`_BOUND_SAFETY`); see :func:`_error_bounds` for
     defective ones. A mode is zero (rigid) when 0 is within the bound of its
     value, real when its imaginary part is, and growing only when its real
-    part exceeds it. Returns one entry per reported mode (one per conjugate
-    pair, every real eigenvalue): eigenvalues, right and left eigenvectors,
-    kinds, bounds, conditions; ``far`` as in :func:`_error_bounds`, also kept per mode; the computed eigenvalues
-    before zeros and real ones were set.
+    part exceeds it.
     """
+    pencil, eigenvalues, right, left = pairs.pencil, pairs.eigenvalues, pairs.right, pairs.left
     conditions = pencil.absolute_conditions(eigenvalues, right, left)
     errors = pencil.backward_errors(eigenvalues, right)
     with np.errstate(invalid="ignore"):  # inf * 0 where a defective eigenvalue is computed exactly
         first_order = np.nan_to_num(_BOUND_SAFETY * conditions * np.maximum(errors, max(_EPS, uncertainty)), nan=np.inf)
-    bounds = _error_bounds(eigenvalues, first_order, far)
+    bounds = _error_bounds(eigenvalues, first_order, pairs.far)
     zero = (np.abs(eigenvalues.real) <= bounds) & (np.abs(eigenvalues.imag) <= bounds)
     real = zero | (np.abs(eigenvalues.imag) <= bounds)
     keep = real | (eigenvalues.imag > 0)
@@ -163,5 +214,5 @@ def classified(pencil, eigenvalues, right, left, uncertainty, far=None):
     kinds = np.where(
         zero, "rigid", np.where(values.real > bounds, "unstable", np.where(real, "overdamped", "oscillatory"))
     )
-    far = np.full(len(values), np.inf) if far is None else far
-    return values[keep], right[:, keep], left[:, keep], kinds[keep], bounds[keep], conditions[keep], far[keep], eigenvalues[keep]
+    far = np.full(len(values), np.inf) if pairs.far is None else pairs.far
+    return JudgedModes(values, right, left, kinds, bounds, conditions, far, eigenvalues).take(keep)

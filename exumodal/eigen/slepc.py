@@ -32,6 +32,7 @@ import scipy.sparse
 
 from ..errors import ModelError, ParameterError
 from ..results import Band
+from .pencil import Eigenpairs
 from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _modes_inside, _refined, partners
 
 #: how to get slepc4py; named in the error when it cannot be imported
@@ -190,7 +191,7 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
 
     Returns
     -------
-    pencil, selection, eigenvalues, right, left, far, band
+    Eigenpairs
         As :func:`exumodal.eigen.sparse.arnoldi_eigenpairs` returns them, the same on every MPI process.
 
     Raises
@@ -272,4 +273,4 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
         ),
     )
     selection = scipy.sparse.eye_array(lin.size, bordered.size, format="csr")
-    return pencil, selection, values, right, left, far, band
+    return Eigenpairs(pencil, selection, values, right, left, far, band)

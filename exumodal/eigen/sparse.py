@@ -38,9 +38,10 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from ..errors import ModelError
+from ..numerics import random_generator
 from ..results import Band
 from .factorization import factorize
-from .pencil import Pencil, norm_2
+from .pencil import Eigenpairs, Pencil, norm_2
 
 # |nu| below this fraction of the largest is an infinite eigenvalue (nu = 0 in exact arithmetic)
 _INFINITE = 1e3 * np.finfo(float).eps
@@ -52,7 +53,6 @@ RIGID_ADVICE = (
 )
 #: below this many coordinates solve_modes solves a sparse system dense (ARPACK needs k < 2n - 1)
 SMALL = 40
-_SEED = 20261213
 # a deflated eigenvalue this close (relative) to the band's edge, or inside it, is missing from the band
 _EDGE = 1e-8
 # ARPACK's relative residual of the Ritz pairs (0, machine precision, took 45 000 operator applications
@@ -311,14 +311,9 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
 
     Returns
     -------
-    pencil : Pencil
-        The (bordered) pencil the eigenvectors belong to.
-    selection : scipy.sparse matrix
-        Maps its eigenvectors [x; mu] to the linearization's coordinates x.
-    eigenvalues, right, left : numpy.ndarray
-    far : numpy.ndarray
-        Per eigenvalue a lower bound of its distance to the eigenvalues not computed.
-    band : Band
+    Eigenpairs
+        Of the (bordered) pencil, its eigenvectors [x; mu] mapped to the
+        linearization's coordinates x by a selection, with ``far`` and ``band``.
     """
     bordered = BorderedPencil(lin)
     _check_columns(bordered, lin.labels)
@@ -329,7 +324,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
         sigma, factor = 0.0, _factor_at_zero(bordered, factorization)
     else:
         factor = factorize(bordered.at(sigma), factorization, bordered.bordered)
-    rng = np.random.default_rng(_SEED)
+    rng = random_generator()
     right_T = ShiftInvert(bordered, sigma, gamma, factor)
     symmetric = _symmetric(bordered.pencil)
     left_T = None if symmetric else ShiftInvert(bordered, sigma, gamma, factor, transpose=True)
@@ -376,7 +371,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
         ),
     )
     selection = scipy.sparse.eye_array(lin.size, bordered.size, format="csr")
-    return bordered.pencil, selection, eigenvalues, right, left, far, band
+    return Eigenpairs(bordered.pencil, selection, eigenvalues, right, left, far, band)
 
 
 def _rayleigh(pencil, lam, X, Y):
