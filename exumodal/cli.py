@@ -31,9 +31,9 @@ from . import identify
 from .rerun import log_modes, log_sweep
 from .rerun import streams as rerun_logging
 from .checks import nonnegative_number, positive_integer, positive_number
-from .eigen import solve_modes
+from .eigen import modal_analysis
 from .errors import ExumodalError, InputTypeError, OutputPathError, ParameterError, one_line
-from .linearize import STATIC_ADVICE, linearize
+from .linearize import STATIC_ADVICE
 from .scripts import build_model, builder_parameters, load_model, script_line
 from .sweep import default_executor, sweep
 
@@ -181,24 +181,22 @@ def _table1(arguments, out):
     return 0 if agree else 1
 
 
-def modes_json(lin, result, at):
+def modes_json(result):
     """The JSON document of ``exumodal modes --json``: modes, shapes, coordinate labels, operating point.
 
     Parameters
     ----------
-    lin : LinearizedSystem
-        The linearization the modes were solved from.
     result : ModalResult
-        Its modes.
-    at : str
-        How the operating point was chosen (``"initial"`` or ``"static"``).
+        The modes, with the operating point they are about.
 
     Returns
     -------
     dict
-        ``labels`` (one per coordinate, e.g. ``"node1/q0"``), ``operating_point``
-        (``at``, ``time`` [s], ``coordinates``, ``velocities`` in the order of
-        ``labels``, ``is_equilibrium``), ``modes`` (per mode: ``kind``,
+        ``labels`` (one per row of the shapes, e.g. ``"node1/q0"``),
+        ``operating_point`` (``at``: how it was found, ``"initial"`` or
+        ``"static"``; ``time`` [s]; ``coordinates``, ``velocities``: the Exudyn
+        state in its global ODE2 order, ``first_order``: its ODE1 coordinates;
+        ``is_equilibrium``), ``modes`` (per mode: ``kind``,
         ``eigenvalue`` [re, im] [1/s], ``f_n_hz``, ``f_d_hz``, ``zeta``,
         ``backward_error``, ``condition_number``, ``error_bound`` [1/s]
         (null where infinite), ``shape``: [re, im] per coordinate), ``band``
@@ -230,12 +228,14 @@ def modes_json(lin, result, at):
             result.shapes.T.tolist(),
         )
     ]
+    point = result.operating_point
     operating_point = dict(
-        at=at,
-        time=lin.time,
-        coordinates=lin.coordinates.tolist(),
-        velocities=lin.velocities.tolist(),
-        is_equilibrium=lin.is_equilibrium,
+        at=point.origin,
+        time=point.time,
+        coordinates=point.coordinates.tolist(),
+        velocities=point.velocities.tolist(),
+        first_order=point.first_order.tolist(),
+        is_equilibrium=result.is_equilibrium,
     )
     band = result.band
     if band is not None:
@@ -248,13 +248,11 @@ def _modes(arguments, out):
     if arguments.rrd is not None:
         _check_rrd_target(arguments.rrd, arguments.force)
     _, mbs = _build_script(arguments)
-    # all modes (no --n-modes) are a dense problem; some of a large model a sparse one
-    lin = linearize(mbs, include_controllers=not arguments.classical, at=arguments.at, sparse=None if n_modes else False)
-    result = solve_modes(lin, n_modes=n_modes)
+    result = modal_analysis(mbs, n_modes, include_controllers=not arguments.classical, at=arguments.at)
     if arguments.rrd is not None:
-        log_modes(result, mbs, arguments.rrd, at=lin.coordinates)
+        log_modes(result, mbs, arguments.rrd)
     if arguments.json:
-        _print_json(out, modes_json(lin, result, arguments.at))
+        _print_json(out, modes_json(result))
     else:
         print(result.table(), file=out)
     if arguments.require_stable and not result.is_stable:

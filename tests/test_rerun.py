@@ -241,8 +241,9 @@ def test_coordinate_names_follow_the_exudyn_items(mbs):
 
 
 def test_mode_shapes_of_a_chain(mbs, tmp_path):
-    """A non-collocated chain (complex shapes): the masses at phase theta are at q0 + a Re(phi e^{i theta}),
-    with a such that the largest displacement is FRACTION of the scene's size (1 m: all masses start at 0)."""
+    """A non-collocated chain (complex shapes): the masses at phase theta are at q0 + a Re(phi e^{i theta}), q0 the
+    static equilibrium the modes are about (the result's operating point, by default), with a such that the largest
+    displacement is FRACTION of the scene's size (1 m: the masses' reference positions are all 0)."""
     chain.build(mbs, n=3, damping=0.2, controllers=[dict(sensor=0, actuator=2, kp=40.0, kd=2.0)])
     result = exumodal.modal_analysis(mbs, at="static")
     path = tmp_path / "modes.rrd"
@@ -254,17 +255,22 @@ def test_mode_shapes_of_a_chain(mbs, tmp_path):
         logged = frames(path, f"/modes/mode{number}/masses", "Points3D:positions")
         assert sorted(logged) == list(PHASES)
         for phase, positions in logged.items():
-            x = amplitude * np.real(shape * np.exp(1j * math.radians(phase)))
+            x = result.operating_point.coordinates + amplitude * np.real(shape * np.exp(1j * math.radians(phase)))
             assert_allclose(positions, np.column_stack([x, np.zeros(3), np.zeros(3)]), rtol=0, atol=FLOAT32 * 0.1)
-        largest = max(np.abs(positions[:, 0]).max() for positions in logged.values())
+        largest = max(np.abs(positions[:, 0] - result.operating_point.coordinates).max() for positions in logged.values())
         assert largest == pytest.approx(FRACTION * 1.0, rel=1e-3)  # sampled every 5 degrees: cos(2.5 deg) = 0.999
     ghost = frames(path, "/modes/undeformed/masses", "Points3D:positions")
     assert list(ghost) == [None]  # static
-    assert_allclose(ghost[None], 0.0, atol=1e-12)
+    q0 = result.operating_point.coordinates  # the static equilibrium the modes are about: the ghost stands there
+    assert_allclose(ghost[None], np.column_stack([q0, np.zeros(3), np.zeros(3)]), rtol=0, atol=FLOAT32 * 0.1)
     text = rrd_components(path, "/modes/table", "TextDocument:text")
     assert "| 3 | oscillatory |" in next(iter(text.values()))[0]
     titles = {title for kind, title, _ in blueprint_views(path) if kind == "3D"}
-    expected = {f"mode {n}: f_n {result.natural_frequencies_hz[n - 1]:.4g} Hz, f_d {result.damped_frequencies_hz[n - 1]:.4g} Hz, zeta {result.damping_ratios[n - 1]:.3g} (oscillatory)" for n in (1, 3)}
+    expected = {
+        f"mode {n}: f_n {result.natural_frequencies_hz[n - 1]:.4g} Hz, f_d {result.damped_frequencies_hz[n - 1]:.4g} Hz, "
+        f"zeta {result.damping_ratios[n - 1]:.3g} (oscillatory)"
+        for n in (1, 3)
+    }
     assert titles == expected
 
 

@@ -147,8 +147,9 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
     entity : str, optional
         Entity path of the modes, default ``"modes"``.
     at : array_like, optional
-        The coordinates q0 the modes are about (the operating point);
-        default the system's initial coordinates.
+        The coordinates q0 the modes are about; default the result's
+        operating point (``result.operating_point``, the linearization's),
+        or the system's initial coordinates where it has none.
 
     Returns
     -------
@@ -176,7 +177,9 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
     labels = coordinate_labels(mbs)
     if tuple(result.labels) != labels:
         raise ParameterError(f"{owner}: result's coordinates ({len(result.labels)}) are not those of mbs ({len(labels)}): the modes are of another system")
-    q0 = scene.base.copy() if at is None else np.asarray(at, dtype=float)
+    if at is None:
+        at = scene.base if result.operating_point is None else result.operating_point.coordinates
+    q0 = np.array(at, dtype=float)
     if q0.shape != (len(labels),) or not np.all(np.isfinite(q0)):
         raise ParameterError(f"{owner}: at must be {len(labels)} finite coordinates, got shape {q0.shape}")
     _modes(owner, modes, len(result))
