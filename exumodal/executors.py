@@ -101,7 +101,7 @@ def _analyse(builder, point, options):
             container = exu.SystemContainer()
             mbs = container.AddSystem()
             builder.build(mbs, point)
-            result = modal_analysis(mbs, n_modes=options["n_modes"], at=options["at"], include_controllers=options["include_controllers"])
+            result = modal_analysis(mbs, n_modes=options["n_modes"], solve_options=options["solve"], **options["linearize"])
         except Exception as failure:  # any error of the builder, Exudyn or the solve belongs to this point only
             error = f"{type(failure).__name__}: {one_line(failure)}"
     said = tuple((_picklable_category(w.category), str(w.message)) for w in caught)

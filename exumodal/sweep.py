@@ -37,6 +37,7 @@ from tqdm import tqdm
 
 from .boundaries import BOUNDARY_TOLERANCE, brackets_of, boundary_of, refine
 from .checks import positive_number
+from .eigen import check_solve_options
 from .errors import InputTypeError, ParameterError
 from .executors import Builder, Runner, SerialExecutor, SweepFailure, check_picklable, default_executor, describe
 from .results import Frequencies
@@ -90,12 +91,6 @@ class SweepResult(Frequencies):
     boundaries: tuple
     failures: tuple
     boundary_tolerance: float | None
-
-    @property
-    def damping_ratios(self):
-        """-Re lambda / |lambda| per point and tracked mode; 0 for rigid modes, NaN where missing."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(self.eigenvalues == 0, 0.0, -self.eigenvalues.real / np.abs(self.eigenvalues))
 
     @property
     def kinds(self):
@@ -192,6 +187,25 @@ def _points(owner, parameters, known, any_name):
     return points, axes, shape
 
 
+#: the keyword arguments of :func:`exumodal.linearize` that ``sweep(linearize_options=)`` passes on
+LINEARIZE_OPTIONS = ("independent", "static_settings", "sparse")
+
+
+def _linearize_options(owner, options):
+    """``linearize_options`` checked by name (and what can be checked without a model: sparse's type)."""
+    options = {} if options is None else options
+    if not isinstance(options, dict):
+        raise InputTypeError(f"{owner}: linearize_options must be a dict of linearize's keyword arguments, got {type(options).__name__}")
+    for name in options:
+        if name in ("at", "include_controllers"):
+            raise ParameterError(f"{owner}: linearize_options[{name!r}]: pass {name}= to sweep itself")
+        if name not in LINEARIZE_OPTIONS:
+            raise ParameterError(f"{owner}: linearize_options: linearize takes no {name!r} here; it takes {', '.join(LINEARIZE_OPTIONS)}")
+    if options.get("sparse") not in (None, True, False):
+        raise InputTypeError(f"{owner}: linearize_options['sparse'] must be True, False or None, got {options['sparse']!r}")
+    return options
+
+
 def _parents(shape, is_grid):
     """Per point, the point its modes are tracked from: the one before along the grid's last axis that moves, or the previous one."""
     count = int(np.prod(shape))
@@ -236,6 +250,8 @@ def sweep(
     n_modes=None,
     at="initial",
     include_controllers=True,
+    linearize_options=None,
+    solve_options=None,
     executor=None,
     boundary_tolerance=BOUNDARY_TOLERANCE,
     progress=None,
@@ -261,6 +277,14 @@ def sweep(
         The operating point of each linearization (see :func:`exumodal.linearize`).
     include_controllers : bool, optional
         False: the classical mechanics-only analysis.
+    linearize_options : dict, optional
+        More keyword arguments of :func:`exumodal.linearize` for every point:
+        ``independent``, ``static_settings``, ``sparse`` (``at`` and
+        ``include_controllers`` are the sweep's own).
+    solve_options : dict, optional
+        Keyword arguments of :func:`exumodal.solve_modes` for every point
+        (``sigma``, ``which``, ``solver``, ``factorization``, ``threads``;
+        ``n_modes`` is the sweep's own).
     executor : concurrent.futures.Executor, optional
         Where the points run: default a ``ProcessPoolExecutor`` of one worker
         per core (:func:`default_executor`: forkserver, exumodal preloaded,
@@ -284,7 +308,8 @@ def sweep(
     ------
     InputTypeError, ParameterError
         For a model or parameters that cannot be swept (the builder has no
-        parameter of that name, an empty axis), before any point is analysed.
+        parameter of that name, an empty axis), or options that linearize or
+        solve_modes do not take, before any point is analysed.
     ModelError
         If the model script cannot be loaded.
 
@@ -299,6 +324,21 @@ def sweep(
     A point whose analysis fails (the builder raises, Exudyn cannot solve it)
     is reported in ``SweepResult.failures`` with its parameters and error,
     and the others are kept.
+
+    Examples
+    --------
+    The paper's 1-DOF model (k = 100 N/m) over three proportional gains: the
+    loop is unstable where k + kp < 0, and the boundary is bisected there.
+
+    >>> import exumodal
+    >>> from exumodal.models import one_dof
+    >>> result = exumodal.sweep(one_dof, {"kp": [0.0, 44.0, -150.0], "c": 7.2, "kd": 4.8, "force": 0.0},
+    ...                         executor=exumodal.SerialExecutor())
+    >>> result.is_stable, result.natural_frequencies_hz[:2, 0]  # sqrt((k + kp) / m) / 2 pi
+    ((True, True, False), array([1.59154943, 1.90985932]))
+    >>> boundary = result.boundaries[0]
+    >>> boundary.axis, round(boundary.stable["kp"], 3), round(boundary.unstable["kp"], 3)
+    ('kp', -100.0, -100.0)
     """
     owner = "sweep"
     builder, known, any_name = _resolve_model(owner, model)
@@ -307,7 +347,11 @@ def sweep(
         boundary_tolerance = positive_number(owner, "boundary_tolerance", boundary_tolerance)
     if executor is not None and not isinstance(executor, concurrent.futures.Executor):
         raise InputTypeError(f"{owner}: executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
-    options = dict(n_modes=n_modes, at=at, include_controllers=include_controllers)
+    options = dict(
+        n_modes=n_modes,
+        linearize=dict(_linearize_options(owner, linearize_options), at=at, include_controllers=include_controllers),
+        solve=check_solve_options(f"{owner}: solve_options", solve_options),
+    )
     own = executor is None
     executor = default_executor(len(points)) if own else executor
     check_picklable(owner, builder, executor)
