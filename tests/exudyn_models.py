@@ -93,7 +93,10 @@ def bar_pivot_inertia(*, length=0.1, width=0.01, height=0.001, density=5000.0):
     return _bar_inertia(length, width, height, density).Translated([-length / 2, 0.0, 0.0]).Inertia()[2, 2]
 
 
-def hinged_bar(mbs, *, length=0.1, width=0.01, height=0.001, density=5000.0, stiffness=10.0, damping=0.0, anchor_depth=0.02, spring_offset=0.02, node_type=exu.NodeType.RotationEulerParameters):
+def hinged_bar(
+    mbs, *, length=0.1, width=0.01, height=0.001, density=5000.0, stiffness=10.0, damping=0.0, anchor_depth=0.02, spring_offset=0.02,
+    node_type=exu.NodeType.RotationEulerParameters,
+):
     """A rigid bar hinged at the origin (free about z), its tip held in y by a spring to ground.
 
     The spring (a Cartesian spring-damper with stiffness and damping in y

@@ -570,7 +570,12 @@ def test_modes_json_condition_number_of_one_dof_is_tisseurs_closed_form(tmp_path
     for an underdamped root sqrt((1 + zeta) / (1 - zeta)): 1 undamped, sqrt(3) at zeta = 0.5. To 1e-12 relative
     (a closed form of well-conditioned quantities). The error bound covers at least the first-order error
     kappa |lambda| eta of the backward error eta."""
-    parameters = {"I": dict(k=100.0, c=0.0, kp=0.0, kd=0.0), "IV": dict(k=100.0, c=7.2, kp=44.0, kd=0.0), "V": dict(k=100.0, c=0.0, kp=44.0, kd=4.8), "VI": dict(k=100.0, c=7.2, kp=44.0, kd=4.8)}[scenario]
+    parameters = {
+        "I": dict(k=100.0, c=0.0, kp=0.0, kd=0.0),
+        "IV": dict(k=100.0, c=7.2, kp=44.0, kd=0.0),
+        "V": dict(k=100.0, c=0.0, kp=44.0, kd=4.8),
+        "VI": dict(k=100.0, c=7.2, kp=44.0, kd=4.8),
+    }[scenario]
     options = [item for name, value in parameters.items() for item in ("--param", f"{name}={value}")]
     done = run("modes", str(MODELS / "one_dof.py"), *options, "--at", "static", "--json", cwd=tmp_path)
     assert done.returncode == 0, done.stderr

@@ -83,7 +83,11 @@ def test_from_controller_keeps_a_name_of_its_own(mbs, control):
     [
         (lambda mbs, m, control: exumodal.from_controller(mbs, control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], dt=0.01), sensors=[m]), exumodal.ParameterError, "must be continuous-time"),
         (lambda mbs, m, control: exumodal.from_controller(mbs, np.eye(2), sensors=[m]), exumodal.InputTypeError, "must be a control.StateSpace"),
-        (lambda mbs, m, control: exumodal.linearize(mbs, at="static").to_statespace(inputs=["node9/q0"], outputs=["node0/q0"]), exumodal.ParameterError, "input 'node9/q0' is not a coordinate"),
+        (
+            lambda mbs, m, control: exumodal.linearize(mbs, at="static").to_statespace(inputs=["node9/q0"], outputs=["node0/q0"]),
+            exumodal.ParameterError,
+            "input 'node9/q0' is not a coordinate",
+        ),
         (lambda mbs, m, control: exumodal.linearize(mbs, at="static").to_statespace(inputs="node0/q0", outputs=["node0/q0"]), exumodal.InputTypeError, "must be sequences"),
     ],
     ids=["discrete", "not-a-system", "unknown-label", "string-inputs"],

@@ -141,7 +141,8 @@ def test_pi_d_transient_against_solve_ivp(mbs):
     columns = [0, int(mbs.systemData.GetNodeLTGODE2(pid.states)[0])]
     error = np.abs(history.coordinates[:, columns] - solution.sol(history.time)[[0, 2]].T).max(axis=0)
     assert np.all(error <= 1e-6)  # [m], [m s]
-    assert_allclose(history.controller_forces[:, 0], KP * (x_ref - history.coordinates[:, 0]) - KD * history.velocities[:, 0] + KI * history.coordinates[:, columns[1]], rtol=1e-12, atol=1e-12)
+    expected = KP * (x_ref - history.coordinates[:, 0]) - KD * history.velocities[:, 0] + KI * history.coordinates[:, columns[1]]
+    assert_allclose(history.controller_forces[:, 0], expected, rtol=1e-12, atol=1e-12)
     assert_allclose(history.controller_references[:, 0], x_ref)
 
 

@@ -663,11 +663,20 @@ def test_example(tmp_path, capsys):
         (dict(dish_inertia=(300.0, 600.0)), ParameterError, "radar.build: dish_inertia must be three principal moments of inertia, got 2 values"),
         (dict(turntable_inertia=150.0), InputTypeError, "radar.build: turntable_inertia must be three principal moments of inertia, got 150.0"),
         (dict(mast_inertia=(1060.0, -1.0, 45.0)), ParameterError, r"radar.build: mast_inertia\[1\] must be > 0, got -1.0"),
-        (dict(mast_stiffness=4.0e4), ParameterError, r"mast_stiffness about x must exceed the stiffness at which gravity buckles the mast, 40711.5 N m/rad \(g sum\(m z\) for the lumped mast\), got 40000.0"),
+        (
+            dict(mast_stiffness=4.0e4),
+            ParameterError,
+            r"mast_stiffness about x must exceed the stiffness at which gravity buckles the mast, 40711.5 N m/rad \(g sum\(m z\) for the lumped mast\), "
+            "got 40000.0",
+        ),
         (dict(mast_stiffness=(8e6, 1e4)), ParameterError, "mast_stiffness about y must exceed the stiffness at which gravity buckles the mast"),
         (dict(mast_elements=2.5), InputTypeError, r"radar.build: mast_elements must be an integer, got 2.5 \(float\)"),
         (dict(mast_elements=0), ParameterError, "radar.build: mast_elements must be >= 1, got 0"),
-        (dict(mast_elements=4, mast_inertia=(1000.0, 1000.0, 45.0)), ParameterError, r"radar.build: with mast_elements the mast is a rod: mast_inertia about x must be at least a thin rod's m H\^2 / 12 = 1041.67 kg m\^2, got 1000.0"),
+        (
+            dict(mast_elements=4, mast_inertia=(1000.0, 1000.0, 45.0)),
+            ParameterError,
+            r"radar.build: with mast_elements the mast is a rod: mast_inertia about x must be at least a thin rod's m H\^2 / 12 = 1041.67 kg m\^2, got 1000.0",
+        ),
         (dict(mast_stiffness=(8e6, 8e6, 8e6)), ParameterError, r"mast_stiffness must be one value or a pair \(about x, about y\), got 3 values"),
         (dict(mast_damping=-1.0), ParameterError, "radar.build: mast_damping must be >= 0, got -1.0"),
         (dict(torsion_stiffness=0.0), ParameterError, "radar.build: torsion_stiffness must be > 0, got 0.0"),

@@ -149,7 +149,8 @@ def test_static_linearization_reuses_the_searchs_last_evaluation(mbs, monkeypatc
     masses = [i for i in range(mbs.systemData.NumberOfNodes()) if len(mbs.systemData.GetNodeLTGODE2(i))]
     marker = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=masses[0], coordinate=0))
     last = masses[-1]
-    mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=lambda mbs_, t, load: -3.0 * float(np.atleast_1d(mbs_.GetNodeOutput(last, exu.OutputVariableType.Coordinates))[0])))
+    reading_the_last = lambda mbs_, t, load: -3.0 * float(np.atleast_1d(mbs_.GetNodeOutput(last, exu.OutputVariableType.Coordinates))[0])  # noqa: E731
+    mbs.AddLoad(LoadCoordinate(markerNumber=marker, load=0.0, loadUserFunction=reading_the_last))
     mbs.Assemble()
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
