@@ -23,6 +23,7 @@ import math
 import exudyn as exu
 import numpy as np
 import pytest
+import scipy.optimize
 from exudyn.itemInterface import (
     LoadCoordinate,
     MarkerNodeCoordinate,
@@ -322,3 +323,23 @@ def test_at_rest_off_equilibrium_the_inertia_stiffness_makes_the_match(mbs, spar
     assert_allclose(modes, upper_half(companion_eigenvalues(M_ref, D_ref, K_ref)), rtol=1e-7)
     missing = upper_half(companion_eigenvalues(M_ref, D_ref, without))
     assert np.abs(modes - missing).max() > 0.2 * np.abs(modes).max()
+
+
+@pytest.mark.parametrize("sparse", [None, True], ids=["dense-default", "sparse"])
+def test_the_inertia_stiffness_counts_down_to_round_off_accelerations(mbs, sparse):
+    """3e-8 rad off its equilibrium (found here from the closed-form statics, g(q) = tau(q)) the pendulum's
+    accelerations are 2e-5 rad/s^2, 1e-6 of the model's acceleration scale ||K|| / ||M|| (24 1/s^2 times 1 rad): only
+    round-off of that scale is negligible, so d(M a0)/dq (8e-9 of ||K||) is in K, which matches the reference to
+    1e-9 of ||K|| (Exudyn's numerical Jacobians of the tree: 4e-11 seen)."""
+    equilibrium = scipy.optimize.fsolve(lambda q: gravity_forces(q, **PENDULUM) - joint_torques(q, np.zeros(2), **PENDULUM), [0.2, 0.0], xtol=1e-14)
+    q0, v0 = equilibrium + np.array([3e-8, -3e-8]), np.zeros(2)
+    double_pendulum(mbs, q0, v0, **PENDULUM)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        lin = exumodal.linearize(mbs, sparse=sparse)
+    M_ref, D_ref, K_ref, a0 = reference_linearization(q0, v0, PENDULUM)
+    scale = np.linalg.norm(K_ref) / np.linalg.norm(M_ref)
+    assert 1e-8 * scale < np.abs(a0).max() < 1e-5 * scale
+    inertia = inertia_stiffness_by_hand(q0, a0, **PENDULUM)
+    tolerance = 1e-9 * np.linalg.norm(K_ref)
+    assert np.abs(inertia).max() > 5 * tolerance
+    assert_allclose(dense(lin.K), K_ref, rtol=0, atol=tolerance)

@@ -27,8 +27,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
-from exudyn.itemInterface import MarkerBodyPosition, ObjectConnectorCartesianSpringDamper
-from exudyn.rigidBodyUtilities import InertiaCuboid, InertiaCylinder, RotationMatrixZ
+from exudyn.itemInterface import MarkerBodyPosition, ObjectConnectorCartesianSpringDamper, VObjectConnectorCartesianSpringDamper
+from exudyn.rigidBodyUtilities import InertiaCuboid, InertiaCylinder, RigidBodyInertia, RotationMatrixZ
 
 import exumodal
 from exumodal.identify import identify_modes
@@ -295,3 +295,49 @@ def test_spinning_rigid_rotor_on_damped_bearings(mbs, node_type, axis, damping):
     assert len(moving) == len(expected) == 5
     order = lambda values: values[np.argsort(values.imag)]  # noqa: E731  (the five frequencies are distinct)
     assert_allclose(order(moving), order(expected), rtol=0, atol=1e-9 * np.abs(expected).max())
+
+
+#: a body (m = 3 kg, principal inertias 0.5, 0.8, 1.1 kg m^2 in its body frame) on three isotropic spring-dampers
+#: (k [N/m], c [N s/m]) from ground to body points b [m] (body frame), unstretched: at rest it is an equilibrium
+SPRUNG_BODY = dict(
+    mass=3.0,
+    inertia=(0.5, 0.8, 1.1),
+    points=((0.3, 0.0, 0.0), (0.0, 0.4, 0.1), (-0.2, -0.1, 0.35)),
+    stiffness=(1.0e3, 2.0e3, 1.5e3),
+    damping=(2.0, 1.0, 3.0),
+)
+
+
+def sprung_body_eigenvalues(turn, mass, inertia, points, stiffness, damping):
+    """The six modes (Im >= 0) of the sprung body turned by ``turn``, in closed form: a spring at world offset
+    r = R b stretches by dx - [r]x dtheta (dtheta the world rotation), so K = sum k B^T B and D = sum c B^T B with
+    B = [I, -[r]x], and M = diag(m I, R J R^T); the eigenvalues of that pencil by numpy's state matrix."""
+    skew = lambda v: np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])  # noqa: E731
+    K, D = np.zeros((6, 6)), np.zeros((6, 6))
+    for b, k, c in zip(points, stiffness, damping):
+        B = np.hstack([np.eye(3), -skew(turn @ np.asarray(b))])
+        K, D = K + k * B.T @ B, D + c * B.T @ B
+    M = scipy.linalg.block_diag(mass * np.eye(3), turn @ np.diag(inertia) @ turn.T)
+    state = np.block([[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    values = np.linalg.eigvals(state)
+    return np.sort_complex(values[values.imag > 0])
+
+
+@PARAMETERIZATIONS
+@BODY_FRAMES
+def test_a_turned_body_on_springs_against_the_closed_form(mbs, node_type, turn):
+    """Springs on points off the node give a stiffness by the rotation coordinates, which at a turned reference
+    (a rotation vector nu != 0) Exudyn's Lie-group node gives by body-frame increments for its objects and by nu for
+    its loads: exumodal converts the former (J_r(nu)); every parameterization must give the closed form's modes."""
+    body_inertia = RigidBodyInertia(mass=SPRUNG_BODY["mass"], inertiaTensor=np.diag(SPRUNG_BODY["inertia"]), com=np.zeros(3))
+    position = np.array([0.2, -0.1, 0.4])
+    body = mbs.CreateRigidBody(inertia=body_inertia, referencePosition=position, referenceRotationMatrix=turn, nodeType=node_type, show=False)
+    ground = mbs.CreateGround(show=False)
+    for b, k, c in zip(SPRUNG_BODY["points"], SPRUNG_BODY["stiffness"], SPRUNG_BODY["damping"]):
+        on_ground = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=(position + turn @ np.asarray(b)).tolist()))
+        on_body = mbs.AddMarker(MarkerBodyPosition(bodyNumber=body, localPosition=list(b)))
+        mbs.AddObject(ObjectConnectorCartesianSpringDamper(markerNumbers=[on_ground, on_body], stiffness=[k] * 3, damping=[c] * 3, visualization=VObjectConnectorCartesianSpringDamper(show=False)))
+    result = exumodal.modal_analysis(mbs)
+    assert result.is_equilibrium and result.kinds == ("oscillatory",) * 6
+    # the closed form and exumodal agree to round-off of the pencil (condition numbers below 10: 1e-12)
+    assert_allclose(np.sort_complex(result.eigenvalues), sprung_body_eigenvalues(turn, **SPRUNG_BODY), rtol=1e-10)

@@ -202,6 +202,20 @@ def test_a_match_below_the_least_mac_starts_a_new_track(value, followed):
         assert track_modes([before, after]).tolist() == [[0, 1, -1], [0, -1, 1]]
 
 
+def test_modes_of_one_shape_are_told_apart_by_their_eigenvalues():
+    """An oscillatory mode that splits into two overdamped ones (a 1-DOF system behind critical damping) has one shape:
+    the MAC is 1 for every pair, and the relative distance of the eigenvalues in the cost decides. Two modes at
+    -1 and -9 1/s, then one at -8.9 1/s (the other left out: n_modes=1 of a sweep): it continues the track at -9,
+    not the first one."""
+    shape = np.array([[1.0, 0.0, 0.0, 0.0]]).T
+    before = synthetic([-1.0, -9.0], np.hstack([shape, shape]))
+    after = synthetic([-8.9], shape)
+    reference, count = follow(None, before, 0)
+    tracks, count = follow(reference, after, count)
+    assert tracks.columns.tolist() == [1] and count == 2
+    assert track_modes([before, after]).tolist() == [[0, 1], [-1, 0]]
+
+
 def test_other_coordinates_are_matched_by_eigenvalue():
     """A reference with other coordinates (another mesh): the nearest eigenvalues are the same modes."""
     coarse = exumodal.solve_modes(exumodal.LinearizedSystem(M=np.eye(2), D=np.zeros((2, 2)), K=np.diag([100.0, 400.0])))

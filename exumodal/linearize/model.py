@@ -365,7 +365,7 @@ class ExudynModel:
             self._start_from(point)
             with _quiet_console(quiet):
                 solver.InitializeSolver(self.mbs, settings)
-            self._solver, self._settings = solver, settings
+            self._solver = solver
             self.set_state(point.coordinates, point.velocities, point.time)
             yield self
         finally:
@@ -512,10 +512,6 @@ class ExudynModel:
     def object(self, number):
         """The object's parameters (a dict, as ``mbs.GetObject``)."""
         return self.mbs.GetObject(number)
-
-    def node(self, number):
-        """The node's parameters (a dict, as ``mbs.GetNode``)."""
-        return self.mbs.GetNode(number)
 
     def load(self, number):
         """The load's parameters (a dict, as ``mbs.GetLoad``)."""
