@@ -336,7 +336,8 @@ def test_a_turned_body_on_springs_against_the_closed_form(mbs, node_type, turn):
     for b, k, c in zip(SPRUNG_BODY["points"], SPRUNG_BODY["stiffness"], SPRUNG_BODY["damping"]):
         on_ground = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=(position + turn @ np.asarray(b)).tolist()))
         on_body = mbs.AddMarker(MarkerBodyPosition(bodyNumber=body, localPosition=list(b)))
-        mbs.AddObject(ObjectConnectorCartesianSpringDamper(markerNumbers=[on_ground, on_body], stiffness=[k] * 3, damping=[c] * 3, visualization=VObjectConnectorCartesianSpringDamper(show=False)))
+        hidden = VObjectConnectorCartesianSpringDamper(show=False)
+        mbs.AddObject(ObjectConnectorCartesianSpringDamper(markerNumbers=[on_ground, on_body], stiffness=[k] * 3, damping=[c] * 3, visualization=hidden))
     result = exumodal.modal_analysis(mbs)
     assert result.is_equilibrium and result.kinds == ("oscillatory",) * 6
     # the closed form and exumodal agree to round-off of the pencil (condition numbers below 10: 1e-12)
