@@ -38,7 +38,7 @@ import test_first_order  # noqa: E402
 import test_rotations  # noqa: E402
 import test_static  # noqa: E402
 from data import two_oscillators  # noqa: E402
-from rigid_bodies import TURNS, physical_pendulum, spinning_box  # noqa: E402
+from rigid_bodies import NODE_TYPES, TURNS, physical_pendulum, spinning_box  # noqa: E402
 from helpers import add_chain, assert_same_modes, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
 # a beam 1e9 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
@@ -526,6 +526,41 @@ def test_estimates_of_a_symmetric_pencil_too_ill_conditioned_to_tell_from_zero_a
     )
     with pytest.raises(exumodal.ModelError, match=pattern):
         exumodal.solve_modes(lin, n_modes=20)
+
+
+@pytest.mark.parametrize("backend", ["dense", "sparse"])
+@pytest.mark.parametrize("node_type", list(NODE_TYPES), ids=list(NODE_TYPES))
+def test_the_constraint_stiffness_is_the_derivative_of_the_constraint_forces(mbs, backend, node_type):
+    """d(C_q^T lambda)/dq with lambda fixed, as each backend computes it (the objects' reaction forces by differences;
+    an Euler-parameter node's own normalization p^T p - 1 = 0 by its formula 2 lambda I), against central
+    differences of C_q(q)^T lambda of Exudyn's dense constraint Jacobian, at random multipliers: at an equilibrium
+    the normalization's multiplier is zero (torques are orthogonal to p), so linearizations there cannot see it.
+    A pendulum on a revolute joint, its body frame skew."""
+    from exumodal.linearize.dense import DenseBackend
+    from exumodal.linearize.model import ExudynModel
+    from exumodal.linearize.sparse import SparseBackend
+
+    physical_pendulum(mbs, node_type=NODE_TYPES[node_type], turn=TURNS["skew"])
+    model = ExudynModel(mbs)
+    q0, v0, _ = model.initial_state()
+    point = exumodal.OperatingPoint(q0, v0)
+    multipliers = np.random.default_rng(3).uniform(-2.0, 2.0, model.info.n_constraints)
+    chosen = (DenseBackend if backend == "dense" else SparseBackend)(model)
+    step = 1e-6
+    with model.session(point, sparse=chosen.sparse):
+        stiffness = chosen.constraint_stiffness(multipliers)
+        stiffness = stiffness.toarray() if scipy.sparse.issparse(stiffness) else stiffness
+        columns = []
+        for j in range(len(q0)):
+            forces = []
+            for sign in (1.0, -1.0):
+                q = q0.copy()
+                q[j] += sign * step
+                model.set_coordinates(q)
+                forces.append(model.constraint_jacobian().T @ multipliers)
+            columns.append((forces[0] - forces[1]) / (2 * step))
+    # central differences of step 1e-6: truncation 1e-12, round-off eps / step 1e-10 of the forces' scale (|lambda| ~ 1)
+    assert_allclose(stiffness, np.array(columns).T, rtol=0, atol=1e-8)
 
 
 def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():

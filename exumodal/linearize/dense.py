@@ -95,11 +95,14 @@ class DenseBackend:
         """d(C_q^T lambda)/dq with lambda fixed at the current state: the stiffness of preloaded constraints.
 
         Exudyn's Jacobians leave this term out; without it a pendulum in Cartesian coordinates has no
-        lateral stiffness (omega = 0 instead of sqrt(g / L)).
+        lateral stiffness (omega = 0 instead of sqrt(g / L)). The objects' part by differences of their
+        reaction forces, an Euler-parameter node's own normalization's (2 lambda I) by its formula.
         """
         model = self.model
         n = model.info.n
         stiffness = np.zeros((n, n))
+        for ae, ltg, _ in model.euler_parameter_nodes:
+            stiffness[ltg, ltg] += 2.0 * multipliers[ae]
         model.set_multipliers(multipliers)
         for item in model.constraint_objects:
             # the reaction forces act on the item's coordinates, which may repeat a global one

@@ -487,6 +487,18 @@ class ExudynModel:
                 raise ModelError(f"{self.owner}: constraint object {item} is at velocity level (non-holonomic), which is not supported")
         return constraints
 
+    @cached_property
+    def euler_parameter_nodes(self):
+        """(algebraic equation, global coordinates of the four Euler parameters, their reference values) of every
+        ``RigidBodyEP`` node: its equation p^T p - 1 = 0 is the node's own (its rows of C_q are 2 p^T, its
+        constraint stiffness 2 lambda I), which ``ComputeItem`` of the objects does not see."""
+        info = self.info
+        return tuple(
+            (int(self.mbs.systemData.GetNodeLTGAE(number)[0]), ltg[3:], info.reference[ltg[3:]])
+            for number, (node_type, ltg) in enumerate(zip(info.node_types, info.node_coordinates))
+            if node_type == "RigidBodyEP"
+        )
+
     def object_coordinates(self, number):
         """The object's global ODE2 coordinates (its local-to-global map; may repeat a global one)."""
         return np.array(self.mbs.systemData.GetObjectLTGODE2(number), dtype=int)
@@ -494,10 +506,6 @@ class ExudynModel:
     def object_equations(self, number):
         """The object's global algebraic equations."""
         return np.array(self.mbs.systemData.GetObjectLTGAE(number), dtype=int)
-
-    def node_equations(self, number):
-        """The node's global algebraic equations (an Euler-parameter node's p^T p - 1 = 0)."""
-        return np.array(self.mbs.systemData.GetNodeLTGAE(number), dtype=int)
 
     def compute_item(self, number, what):
         """``mbs.ComputeItem`` of object ``number`` at the current state (``what`` an :data:`ITEM`), as a float array.

@@ -216,20 +216,9 @@ class SparseBackend:
         self.n = model.info.n
         offers = model.object_offers
         self._objects = [(number, model.object_coordinates(number), offered) for number, offered in enumerate(offers)]
-        self._euler_parameters = self._euler_parameter_nodes()
         self._loads = self._differentiated_loads()
 
     # --- objects ----------------------------------------------------------------------------------------
-
-    def _euler_parameter_nodes(self):
-        """(algebraic equation, global coordinates of the four Euler parameters, their reference values) of every
-        ``RigidBodyEP`` node: its equation p^T p - 1 = 0 is the node's own, not an object's."""
-        info = self.model.info
-        return [
-            (int(self.model.node_equations(number)[0]), ltg[3:], info.reference[ltg[3:]])
-            for number, (node_type, ltg) in enumerate(zip(info.node_types, info.node_coordinates))
-            if node_type == "RigidBodyEP"
-        ]
 
     def _offers(self, number, what):
         """Whether ``mbs.ComputeItem`` offers ``what`` for object ``number``."""
@@ -314,7 +303,7 @@ class SparseBackend:
             columns.append(np.tile(ltg, len(ae)))
             values.append(local.ravel())
         q = model.coordinates()
-        for ae, ltg, reference in self._euler_parameters:
+        for ae, ltg, reference in self.model.euler_parameter_nodes:
             rows.append(np.full(len(ltg), ae))
             columns.append(ltg)
             values.append(2.0 * (reference + q[ltg]))
@@ -356,8 +345,9 @@ class SparseBackend:
         multipliers = np.asarray(multipliers, dtype=float)
         self.model.set_multipliers(multipliers)
         reactions = self._items(ITEM.ReactionForces)
-        ltgs = [ltg for _, ltg, _ in self._euler_parameters]
-        normalizations = _sparse(ltgs, ltgs, [np.full(len(ltg), 2.0 * multipliers[ae]) for ae, ltg, _ in self._euler_parameters], (self.n, self.n))
+        nodes = self.model.euler_parameter_nodes
+        ltgs = [ltg for _, ltg, _ in nodes]
+        normalizations = _sparse(ltgs, ltgs, [np.full(len(ltg), 2.0 * multipliers[ae]) for ae, ltg, _ in nodes], (self.n, self.n))
         return item_derivatives(self.model, reactions, "coordinates", (self.n, self.n)) + normalizations
 
     def inertia_stiffness(self, accelerations):
