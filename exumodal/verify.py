@@ -8,8 +8,8 @@ import scipy.optimize
 from .eigen import solve_modes
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
-from .results import damping_ratio
 from .linearize import coordinate_labels, coordinate_names, linearize
+from .results import damping_ratio
 from .transient import TimeHistory, simulate
 
 # an identified mode whose amplitude is below this fraction of the largest is not excited (or is round-off)

@@ -87,7 +87,7 @@ def _backend(model, sparse, independent):
         raise ParameterError(f"{model.owner}: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)")
     elif sparse and info.n_first_order:
         raise ModelError(
-            f"{model.owner}: sparse=True does not linearize first-order (ODE1) items (object {', '.join(info.first_order_objects)}): "
+            f"{model.owner}: sparse=True does not linearize first-order (ODE1) items (object {', '.join(model.first_order_objects())}): "
             "linearize with sparse=False"
         )
     return SparseBackend(model) if sparse else DenseBackend(model)

@@ -183,8 +183,6 @@ class ModelInfo:
         The loads with a load user function (Python or symbolic).
     controllers : tuple
         exumodal's controllers on the system (:func:`exumodal.controllers_of`).
-    first_order_objects : tuple of str
-        ``"number (name)"`` of every object with first-order coordinates.
     """
 
     n: int
@@ -198,7 +196,6 @@ class ModelInfo:
     length: float
     user_function_loads: tuple
     controllers: tuple
-    first_order_objects: tuple
 
     @classmethod
     def read(cls, mbs):
@@ -219,9 +216,6 @@ class ModelInfo:
             length=_length_scale(mbs, node_types),
             user_function_loads=tuple(i for i in range(data.NumberOfLoads()) if mbs.GetLoad(i).get("loadUserFunction", 0) != 0),
             controllers=tuple(controllers_of(mbs)),
-            first_order_objects=tuple(
-                f"{i} ({mbs.GetObject(i)['name']})" for i in range(data.NumberOfObjects()) if len(data.GetObjectLTGODE1(i))
-            ),
         )
 
     @cached_property
@@ -498,6 +492,11 @@ class ExudynModel:
             for number, (node_type, ltg) in enumerate(zip(info.node_types, info.node_coordinates))
             if node_type == "RigidBodyEP"
         )
+
+    def first_order_objects(self):
+        """``"number (name)"`` of every object with first-order (ODE1) coordinates."""
+        data = self.mbs.systemData
+        return [f"{i} ({self.mbs.GetObject(i)['name']})" for i in range(data.NumberOfObjects()) if len(data.GetObjectLTGODE1(i))]
 
     def object_coordinates(self, number):
         """The object's global ODE2 coordinates (its local-to-global map; may repeat a global one)."""
