@@ -32,6 +32,8 @@ from the same Arnoldi on the transposed problem (the same LU, transposed
 solves).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.optimize
 import scipy.sparse
@@ -211,16 +213,25 @@ def _complete(T, values, vectors, rng):
     return values, vectors, outside
 
 
+class _Found(NamedTuple):
+    """Eigenpairs of a shift-invert operator: its eigenvalues nu and vectors, the largest |nu| outside them (None where
+    not checked or the check converged to nothing), and whether none was infinite."""
+
+    values: np.ndarray
+    vectors: np.ndarray
+    outside: float
+    finite: bool
+
+
 def _found(T, k, rng, complete=True):
     """The k eigenpairs of T of largest |nu| (the finite ones), completed by :func:`_complete` unless ``complete`` is
-    False; the largest |nu| outside (None where not completed or the check converged to nothing); whether none was
-    infinite."""
+    False (:class:`_Found`)."""
     values, vectors = _eigs(T.operator(), k, rng)
     finite = np.abs(values) > _INFINITE * np.abs(values).max()
     values, vectors, outside = values[finite], vectors[:, finite], None
     if complete:
         values, vectors, outside = _complete(T, values, vectors, rng)
-    return values, vectors, outside, bool(finite.all())
+    return _Found(values, vectors, outside, bool(finite.all()))
 
 
 def _modes_inside(eigenvalues, sigma, radius, which):
@@ -247,15 +258,15 @@ def _left_vectors(T, values, rng, limit):
     margin = max(6, len(values) // 2)
     for attempt in range(3):
         # the first run is not completed: a second copy of a repeated eigenvalue, which it can miss, is then sought
-        left_values, left_vectors, _, _ = _found(T, min(len(values) + margin, limit), rng, complete=attempt > 0)
-        partner = partners(values, left_values)
+        run = _found(T, min(len(values) + margin, limit), rng, complete=attempt > 0)
+        partner = partners(values, run.values)
         matched = partner >= 0
         if matched.all():
             break
         if attempt > 0:
             margin *= 2
     left = np.zeros((T.N, len(values)), dtype=complex)
-    left[:, matched] = left_vectors[: T.N, partner[matched]].conj()
+    left[:, matched] = run.vectors[: T.N, partner[matched]].conj()
     return left, matched
 
 

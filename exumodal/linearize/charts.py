@@ -130,11 +130,11 @@ class IndependentCoordinates:
             partition = Partition(model, charts, self.independent)
             rates = [rate[partition.independent] for rate in charts.operating_rates(e.accelerations)]
             residual = e.M @ e.accelerations - e.forces
-            M, D, K, to_model, errors = reduced_matrices(partition, rates, (e.M, e.D, e.K, residual), e.errors)
+            reduced = reduced_matrices(partition, rates, (e.M, e.D, e.K, residual), e.errors)
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
         return Equations(
-            M, D, K, partition.labels, errors, point.coordinates, point.velocities, e.accelerations, written_in,
-            to_model=to_model, model_labels=model.info.labels,
+            reduced.M, reduced.D, reduced.K, partition.labels, reduced.errors, point.coordinates, point.velocities, e.accelerations, written_in,
+            to_model=reduced.to_model, model_labels=model.info.labels,
         )
 
 

@@ -15,6 +15,8 @@ has them) and only the maps, which are geometry, differentiated numerically
 here (fourth-order central differences).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.linalg
 
@@ -29,6 +31,26 @@ _MAP_ACCURACY = 1e-10
 # relative rank tolerance of the constraint Jacobian (its rows of Euler-parameter norms vanish)
 _RANK = 1e-10
 _NEWTON_ITERATIONS = 20
+
+
+class Motion(NamedTuple):
+    """The model's coordinates, velocities and accelerations of an independent motion, and dq'/dy'."""
+
+    q: np.ndarray
+    q_t: np.ndarray
+    q_tt: np.ndarray
+    tangent: np.ndarray
+
+
+class Reduced(NamedTuple):
+    """M, D, K in the independent coordinates, dq/dy (their map to the model's coordinates) and the error estimates
+    (2-norms) of (D, K)."""
+
+    M: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    to_model: np.ndarray
+    errors: tuple
 
 
 def _derivative(function, size, steps):
@@ -132,7 +154,7 @@ class Partition:
         return -np.linalg.solve(H[np.ix_(self.rows, self.dependent)], known[self.rows])
 
     def motion(self, y, y_t, y_tt):
-        """(q, q', q'', dq'/dy') of independent displacement y, velocity y' and acceleration y''."""
+        """The :class:`Motion` (q, q', q'', dq'/dy') of independent displacement y, velocity y' and acceleration y''."""
         charts = self.charts
         u = self.displacement(y)
         H = self._constraint_jacobian(u)
@@ -148,11 +170,12 @@ class Partition:
         basis = np.eye(charts.size)[:, self.independent]
         if len(self.dependent):
             basis[self.dependent] = -np.linalg.solve(H[np.ix_(self.rows, self.dependent)], H[np.ix_(self.rows, self.independent)])
-        return q, q_t, q_tt, tangent @ basis
+        return Motion(q, q_t, q_tt, tangent @ basis)
 
 
 def reduced_matrices(partition, operating_point, matrices, errors):
-    """M, D, K in the independent coordinates, dq/dy (the shapes' map to the model's coordinates) and error estimates.
+    """M, D, K in the independent coordinates, dq/dy (the shapes' map to the model's coordinates) and error estimates
+    (:class:`Reduced`).
 
     Parameters
     ----------
@@ -172,17 +195,18 @@ def reduced_matrices(partition, operating_point, matrices, errors):
     M, D, K, residual = matrices
     n_y = partition.size
     zero = np.zeros(n_y)
-    q0, _, _, T = partition.motion(zero, y_t0, y_tt0)
+    reference = partition.motion(zero, y_t0, y_tt0)
+    q0, T = reference.q, reference.tangent
     charts = partition.charts
     position_steps = charts.steps[partition.independent]
     velocity_steps = np.full(n_y, STEP * max(1.0, np.abs(y_t0).max(initial=0.0)))
 
     def along_positions(dy):
-        q, q_t, q_tt, T_y = partition.motion(dy, y_t0, y_tt0)
-        return np.concatenate([q, q_t, q_tt, T_y.T @ residual])
+        motion = partition.motion(dy, y_t0, y_tt0)
+        return np.concatenate([motion.q, motion.q_t, motion.q_tt, motion.tangent.T @ residual])
 
     def along_velocities(dv):
-        return partition.motion(zero, y_t0 + dv, y_tt0)[2]
+        return partition.motion(zero, y_t0 + dv, y_tt0).q_tt
 
     n = len(q0)
     by_position = _derivative(along_positions, n_y, position_steps)
@@ -197,4 +221,4 @@ def reduced_matrices(partition, operating_point, matrices, errors):
     size = np.linalg.norm(T) * max(np.linalg.norm(T), np.linalg.norm(dq))
     error_D = size * errors[0] + _MAP_ACCURACY * np.linalg.norm(inertial)
     error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(geometric)
-    return M_y, D_y, K_y, dq, (error_D, error_K)
+    return Reduced(M_y, D_y, K_y, dq, (error_D, error_K))
