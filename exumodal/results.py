@@ -114,11 +114,15 @@ class ModalResult(Frequencies):
         relative change of M, D, K moves lambda, relatively; infinite for
         lambda = 0 and for a defective eigenvalue.
     error_bounds : numpy.ndarray
-        Per mode, the first-order bound [1/s] on the error of the computed
-        eigenvalue (before a provably zero one was set to 0): its absolute
-        condition number times its backward error, widened tenfold; infinite
-        for a defective one. A mode is rigid when 0 is within
-        it and unstable when Re lambda exceeds it.
+        Per mode, the bound [1/s] on the error of the computed eigenvalue
+        (before a provably zero one was set to 0): ten times its absolute
+        condition number times the largest of its backward error, machine
+        epsilon and the linearization's ``uncertainty``; for a (nearly)
+        defective eigenvalue, whose first-order bound is unbounded, the
+        smaller Hoelder bound from its distance to the nearest other
+        eigenvalue (:mod:`exumodal.eigen.pencil`); never below 10 eps
+        |lambda|. A mode is rigid when 0 is within it and unstable when
+        Re lambda exceeds it.
     is_equilibrium : bool
         Whether the operating point was an equilibrium; if not, the (frozen)
         modes depend on the coordinates of the linearization.
