@@ -200,11 +200,6 @@ def test_nutation_against_the_transient(mbs):
 #: spring-damper to ground (k = 1e7 N/m across, 5e6 N/m along the axis, c in all three), spinning at 300 rad/s
 ROTOR = dict(density=7800.0, radius=0.1, length=0.5, k=1e7, k_axial=5e6, offset=0.25, spin=300.0)
 ROTOR_DAMPING = 2e3
-ISSUE_20 = (
-    "issue 20: Exudyn's analytic connector Jacobian on Euler-parameter and Rxyz nodes omits d(c v_marker)/dq, "
-    "c Omega s = 1.5e5 N/rad here; the tilt modes' Re lambda come out {} instead of -41.596 (forward, 928.44 1/s) "
-    "and -45.851 (backward, 392.72 1/s); the rotation-vector node and every node without damping agree to 5e-12"
-)
 
 
 def gyroscopic_rotor_reference(mass, transverse, polar, *, k, k_axial, c, offset, spin):
@@ -240,33 +235,17 @@ def gyroscopic_rotor_reference(mass, transverse, polar, *, k, k_axial, c, offset
     return np.sort_complex(values[values.imag >= 0.0])
 
 
-#: the damped cases issue 20 makes wrong today: (node type, spin axis) -> the tilt modes' Re lambda exumodal gives
-WRONG_TODAY = {
-    ("euler-parameters", 0): "-51.524 and -35.923",
-    ("euler-parameters", 1): "-51.524 and -35.923",
-    ("euler-parameters", 2): "-51.524 and -35.923",
-    ("rxyz", 0): "-61.447 and -26.001",
-    ("rxyz", 1): "-51.519 and -35.929",
-}
-
-
-def _rotor_case(node, axis, damping):
-    wrong = WRONG_TODAY.get((node, axis)) if damping else None
-    marks = () if wrong is None else pytest.mark.xfail(strict=True, raises=AssertionError, reason=ISSUE_20.format(wrong))
-    return pytest.param(NODE_TYPES[node], axis, damping, marks=marks, id=f"{node}-{'xyz'[axis]}-{'damped' if damping else 'undamped'}")
-
-
-ROTOR_CASES = [_rotor_case(node, axis, damping) for node in NODE_TYPES for axis in range(3) for damping in (ROTOR_DAMPING, 0.0)]
-
-
-@pytest.mark.parametrize("node_type, axis, damping", ROTOR_CASES)
+@pytest.mark.parametrize("damping", [ROTOR_DAMPING, 0.0], ids=["damped", "undamped"])
+@pytest.mark.parametrize("axis", [0, 1, 2], ids=list("xyz"))
+@PARAMETERIZATIONS
 def test_spinning_rigid_rotor_on_damped_bearings(mbs, node_type, axis, damping):
     """A rigid rotor spinning about x, y or z on damped bearings against the gyroscopic textbook model.
 
     Reference: :func:`gyroscopic_rotor_reference` (the inertial 4-DOF rotor in its spinning frame, plus the axial
     mode): forward and backward tilt whirl, the two translational ones and the axial mode; the free torsion is a
-    double zero. Agreement to 1e-9 of |lambda| (measured 5e-12 where right): exact matrices both ways.
-    With Euler parameters (all axes) and Rxyz (spin about x or y) the damped cases are wrong today (issue 20).
+    double zero. Agreement to 1e-9 of |lambda| (measured 5e-12): exact matrices both ways. Before issue 20 the
+    damped Euler-parameter (all axes) and Rxyz (spin about x or y) rotors were wrong (tilt modes' Re lambda -51.524
+    and -35.923 instead of -41.596 and -45.851): Exudyn's analytic connector Jacobian omits d(c v_marker)/dq.
     The reference was checked once against Exudyn's transient of the Euler-parameter rotor spinning about z
     (h = 1e-5 s, 0.15 s, the axis direction's x, y by the matrix pencil): inertial tilt poles -41.5957 + 628.4324i
     and -45.8511 + 692.7206i, the reference's -41.5963 + 628.4363i and -45.8514 + 692.7220i (these are the

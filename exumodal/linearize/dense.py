@@ -12,6 +12,7 @@ import numpy as np
 from .differences import columns, relative_steps
 from .evaluation import Jacobians, changes_with_configuration
 from .model import ITEM
+from .sparse import moving_connector_stiffness
 
 # relative step of Exudyn's (forward-difference) numerical Jacobians of loads and of objects
 # without analytic Jacobians; two steps, h and h/2, combined by Richardson extrapolation give
@@ -62,7 +63,9 @@ class DenseBackend:
 
         The load user functions' part is the difference of the Jacobians with and without them (Exudyn
         differentiates them by their marker's coordinates and those declared with
-        ``AddODE2LoadDependencies``); the controllers' part is their items' own matrices.
+        ``AddODE2LoadDependencies``); the controllers' part is their items' own matrices. On moving Euler-parameter
+        and Rxyz nodes the connectors' stiffness comes from their LHS's differences
+        (:func:`.sparse.moving_connector_stiffness`).
         """
         model = self.model
         K, D, errors = self._extrapolated(point)
@@ -71,6 +74,10 @@ class DenseBackend:
             with model.without_load_user_functions(model.info.feedback_loads):
                 K_passive, D_passive, mechanics_errors = self._extrapolated(point)
             K_user, D_user = K - K_passive, D - D_passive
+        with model.session(point):
+            moving, moving_error = moving_connector_stiffness(model)
+        K = K + moving.toarray()
+        errors, mechanics_errors = ((error_D, error_K + moving_error) for error_D, error_K in (errors, mechanics_errors))
         K_controllers, D_controllers = np.zeros_like(K), np.zeros_like(D)
         for _, ltg, stiffness, damping in model.controller_matrices():
             np.add.at(K_controllers, (ltg[:, None], ltg[None, :]), stiffness)

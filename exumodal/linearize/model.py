@@ -229,6 +229,17 @@ class ModelInfo:
         are angular velocities, not rates of its coordinates."""
         return tuple(ltg[3:6] for node_type, ltg in zip(self.node_types, self.node_coordinates) if node_type in LIE_GROUP_NODE_TYPES)
 
+    @cached_property
+    def parameter_rotations(self):
+        """A mask of the global rotation coordinates of the Euler-parameter and Rxyz nodes: rotation parameters whose
+        velocity coordinates are their rates (Exudyn's analytic connector Jacobians on them leave out how the marker
+        velocities change with them)."""
+        mask = np.zeros(self.n, dtype=bool)
+        for node_type, ltg in zip(self.node_types, self.node_coordinates):
+            if node_type in ROTATION_NODE_TYPES and node_type not in LIE_GROUP_NODE_TYPES:
+                mask[ltg[3 : 3 + ROTATION_NODE_TYPES[node_type]]] = True
+        return mask
+
     def position_rate(self, coordinates, velocities):
         """dq/dt of the coordinates for velocity coordinates q' (they differ at Lie-group nodes: J_r(nu) nu' = omega)."""
         rate = np.array(velocities, dtype=float)

@@ -159,6 +159,44 @@ def item_derivatives(model, items, by, shape):
     return _sparse(rows, columns, values, shape)
 
 
+def moving_connector_stiffness(model):
+    """The stiffness Exudyn's analytic connector Jacobians leave out on moving Euler-parameter and Rxyz nodes.
+
+    A connector's damping force c v_marker(q, q') changes with the rotation parameters through the marker
+    velocity, and its force in a marker frame with that frame; ``JacobianODE2`` leaves these derivatives
+    out (zero at rest, c Omega s at speed: 1e4 N/rad for c = 20 N s/m, Omega = 1000 rad/s, s = 0.5 m).
+    For each object with an analytic ``JacobianODE2`` on such a node's rotation coordinates whose own
+    coordinates move at the current state (exumodal's controllers, linear in q, aside), the central
+    differences of its LHS by its coordinates replace that Jacobian.
+
+    Returns
+    -------
+    correction : scipy.sparse.csr_array
+        n x n: what to add to Exudyn's K (its differences minus its analytic Jacobians).
+    error : float
+        An estimate (2-norm) of the error the differences leave in it.
+    """
+    info, n = model.info, model.info.n
+    moving = model.velocities() != 0.0
+    jacobian = int(ITEM.JacobianODE2)
+    items, analytic = [], []
+    for number, offered in enumerate(model.object_offers):
+        ltg = model.object_coordinates(number)
+        if jacobian not in offered or number in info.controller_objects or not (info.parameter_rotations[ltg].any() and moving[ltg].any()):
+            continue
+        try:
+            local = model.compute_item(number, ITEM.JacobianODE2)
+        except ValueError:  # not analytic here: every route differentiates its LHS already
+            continue
+        analytic.append((ltg, local))
+        items.append(_Item(ltg, np.unique(ltg), lambda number=number: model.compute_item(number, ITEM.ODE2LHS), number))
+    if not items:
+        return scipy.sparse.csr_array((n, n)), 0.0
+    differentiated = item_derivatives(model, items, "coordinates", (n, n))
+    exudyn = _sparse([np.repeat(ltg, len(ltg)) for ltg, _ in analytic], [np.tile(ltg, len(ltg)) for ltg, _ in analytic], [local.ravel() for _, local in analytic], (n, n))
+    return differentiated - exudyn, DIFFERENCE_ACCURACY * float(scipy.sparse.linalg.norm(differentiated))
+
+
 def _changing(model, items, *by):
     """The items whose value changes under one random change of the coordinates or velocities (``by``: either or
     both at once), bitwise."""
@@ -337,7 +375,9 @@ class SparseBackend:
         numerical_parts = (D_lhs + D_loads, K_lhs + K_loads)
         errors = tuple(DIFFERENCE_ACCURACY * scipy.sparse.linalg.norm(A) for A in numerical_parts)
         K_user, D_user = K_loads - K_passive, D_loads - D_passive
-        K, D = K + numerical_parts[1], D + numerical_parts[0]
+        moving, moving_error = moving_connector_stiffness(self.model)
+        errors = (errors[0], errors[1] + moving_error)
+        K, D = K + numerical_parts[1] + moving, D + numerical_parts[0]
         return Jacobians(K, D, K_controllers + K_user, D_controllers + D_user, K_user, D_user, errors, errors)
 
     def constraint_stiffness(self, multipliers):
