@@ -105,3 +105,34 @@ def test_the_stiffness_of_connectors_on_a_moving_body_is_that_of_exudyns_forces(
     # the damping's velocity-dependent part is there to be seen: zero velocities change K by more than the tolerance
     at_rest = exudyn_stiffness(mbs, coordinates, np.zeros_like(velocities))
     assert np.abs(at_rest - expected).max() > 1e-4 * scale
+
+
+# --- a state that violates its constraints ---------------------------------------------------------------------
+
+
+def test_a_pendulum_placed_off_its_joint_is_refused(mbs):
+    """The issue's case: a bob 0.29 m off its DistanceConstraint. Linearizing it (either route) would project the
+    equations onto a manifold the state is not on; the error names the constraint and its residual. At rest on the
+    constraint, and at a transient's states, it linearizes."""
+    from exudyn.itemInterface import MarkerNodePosition, NodePoint, ObjectConnectorDistance, ObjectMassPoint
+
+    import exumodal
+
+    ground = mbs.CreateGround(show=False)
+    node = mbs.AddNode(NodePoint(referenceCoordinates=[1.0, 0.0, 0.0], initialCoordinates=[0.0, 0.29, 0.0]))
+    mbs.AddObject(ObjectMassPoint(mass=2.0, nodeNumber=node))
+    bob = mbs.AddMarker(MarkerNodePosition(nodeNumber=node))
+    pivot = mbs.AddMarker(exu.itemInterface.MarkerBodyPosition(bodyNumber=ground, localPosition=[0.0, 0.0, 0.0]))
+    mbs.AddObject(ObjectConnectorDistance(markerNumbers=[pivot, bob], distance=1.0, name="rod"))
+    mbs.Assemble()
+    residual = np.hypot(1.0, 0.29) - 1.0  # the rod's length error
+    for independent in (None, ["node0/q1"]):
+        with pytest.raises(exumodal.ModelError, match=rf"violates constraint object 2 \(rod\) by {residual:.3g}.*at='static'"):
+            exumodal.linearize(mbs, at="initial", independent=independent)
+    # on the constraint, swinging: accepted
+    angle = 0.3
+    mbs.SetNodeParameter(node, "initialCoordinates", [np.cos(angle) - 1.0, np.sin(angle), 0.0])
+    mbs.SetNodeParameter(node, "initialVelocities", [-np.sin(angle) * 0.5, np.cos(angle) * 0.5, 0.0])
+    mbs.Assemble()
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        exumodal.linearize(mbs, at="initial")

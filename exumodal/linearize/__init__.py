@@ -32,7 +32,7 @@ from .dense import DenseBackend
 from .evaluation import consistent_initial_state as _consistent_initial_state
 from .evaluation import evaluate, first_order_rates, massless_coordinates
 from .model import ExudynModel, coordinate_labels, coordinate_names, global_index
-from .operating_point import EQUILIBRIUM_TOLERANCE, equilibrium_residuals, is_equilibrium, locate
+from .operating_point import EQUILIBRIUM_TOLERANCE, consistent, equilibrium_residuals, is_equilibrium, locate
 from .sparse import SparseBackend
 from .system import CoordinateLabel, LinearizedSystem, OperatingPoint
 
@@ -162,9 +162,10 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         If ``mbs`` is not an Exudyn system, or ``at`` is of no kind above.
     ModelError
         If the system cannot be assembled, or has no static equilibrium for
-        ``at="static"``; with first-order (ODE1) coordinates, for
-        ``at="static"``, where independent coordinates are needed and for
-        ``sparse=True``.
+        ``at="static"``; if the operating point violates a constraint (by
+        more than 1e-8 of the model's size: a joint placed off its bodies);
+        with first-order (ODE1) coordinates, for ``at="static"``, where
+        independent coordinates are needed and for ``sparse=True``.
     ParameterError
         If ``independent`` names coordinates that do not exist or do not
         determine the others; if ``sparse=True`` where the linearization
@@ -241,6 +242,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     model = ExudynModel(mbs)
     backend = _backend(model, sparse, independent)
     point, evaluation = locate(model, at, backend, static_settings)
+    consistent(model, point)
     # the static search's last evaluation is this one, but for its controllers (always in) and its check of the
     # load user functions (left out there)
     if evaluation is None or not include_controllers or model.info.feedback_loads:

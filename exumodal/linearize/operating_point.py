@@ -17,6 +17,11 @@ EQUILIBRIUM_TOLERANCE = 1e-10
 _AT = "at must be 'initial', 'static', an OperatingPoint or (coordinates, velocities[, time])"
 
 
+#: constraint residuals (position level) that count as satisfied, relative to the model's length scale: a transient's
+#: states are at its Newton tolerance (1e-13 m was seen on 1 m pendulums), a joint placed off its bodies far above
+CONSTRAINT_TOLERANCE = 1e-8
+
+
 class Located(NamedTuple):
     """An operating point and, where the search for it evaluated the system there, that :class:`.evaluation.Evaluation`."""
 
@@ -33,20 +38,25 @@ def locate(model, at, backend, static_settings=None):
     in Exudyn's global order, the first-order (ODE1) coordinates after the ODE2
     ones in ``coordinates`` (else the initial ones).
     """
+    if isinstance(at, str) and at == "static":
+        if model.info.n_first_order:
+            raise ModelError(
+                f"{model.owner}: at='static' needs Exudyn's static solver, which does not solve first-order (ODE1) "
+                "coordinates: give the equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
+            )
+        return static_equilibrium(model, backend, static_settings)
+    return Located(_given_point(model, at))
+
+
+def _given_point(model, at):
+    """The :class:`OperatingPoint` of ``at`` (but ``"static"``): the initial state, a point or a tuple."""
     owner, info = model.owner, model.info
     coordinates, velocities, first_order = model.initial_state()
     if isinstance(at, OperatingPoint):
-        return Located(at.checked(owner, info))
+        return at.checked(owner, info)
     if isinstance(at, str):
         if at == "initial":
-            return Located(OperatingPoint(coordinates, velocities, 0.0, first_order, origin="initial"))
-        if at == "static":
-            if info.n_first_order:
-                raise ModelError(
-                    f"{owner}: at='static' needs Exudyn's static solver, which does not solve first-order (ODE1) "
-                    "coordinates: give the equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
-                )
-            return static_equilibrium(model, backend, static_settings)
+            return OperatingPoint(coordinates, velocities, 0.0, first_order, origin="initial")
         raise ParameterError(f"{owner}: {_AT}, got {at!r}")
     try:
         coordinates, velocities, *rest = at
@@ -57,13 +67,36 @@ def locate(model, at, backend, static_settings=None):
     if n_first and np.size(coordinates) == n + n_first:
         whole = frozen_array(owner, "at coordinates", coordinates, (n + n_first,))
         coordinates, first_order = whole[:n], whole[n:]
-    return Located(
-        OperatingPoint(
-            frozen_array(owner, "at coordinates", coordinates, (n,)),
-            frozen_array(owner, "at velocities", velocities, (n,)),
-            time,
-            first_order,
-        )
+    return OperatingPoint(
+        frozen_array(owner, "at coordinates", coordinates, (n,)),
+        frozen_array(owner, "at velocities", velocities, (n,)),
+        time,
+        first_order,
+    )
+
+
+def consistent(model, point):
+    """``point`` if its constraints hold (position level, to :data:`CONSTRAINT_TOLERANCE` of the model's length scale),
+    else raise a :class:`ModelError` naming the constraint with the largest residual.
+
+    A violated joint has no linearization: the equations would be projected onto
+    a constraint manifold the state is not on.
+    """
+    if not model.info.n_constraints:
+        return point
+    with model.session(point):
+        residual = np.abs(model.constraint_residual())
+    worst = int(np.argmax(residual))
+    if residual[worst] <= CONSTRAINT_TOLERANCE * model.info.length:
+        return point
+    owners = {ae: "an Euler-parameter node's unit norm" for ae, _, _ in model.euler_parameter_nodes}
+    for number in model.constraint_objects:
+        owners.update((int(ae), f"constraint object {number} ({model.object(number)['name']})") for ae in model.object_equations(number))
+    raise ModelError(
+        f"{model.owner}: the operating point violates {owners.get(worst, f'algebraic equation {worst}')} by {residual[worst]:.3g} "
+        f"(the model's size is {model.info.length:.3g} m; satisfied means below {CONSTRAINT_TOLERANCE:g} of it): linearize with "
+        "at='static', or place the joint at the bodies' initial configuration (Exudyn's CreateSphericalJoint and similar "
+        "place it from the reference configuration, so an initialDisplacement starts the joint violated)"
     )
 
 
