@@ -22,6 +22,21 @@ def damping_ratio(eigenvalues):
         return np.where(magnitude == 0, 0.0, -values.real / magnitude) + 0.0
 
 
+def log_decrement(eigenvalues):
+    """The logarithmic decrement delta = -2 pi Re lambda / |Im lambda| of each eigenvalue lambda [1/s] (rotordynamics'
+    measure of damping, API 684: the log of the ratio of successive peaks).
+
+    A real eigenvalue has no period: its decrement is +inf where it decays
+    (Re lambda < 0: overdamped), -inf where it grows, 0 for lambda = 0; NaN
+    for NaN. An array of the eigenvalues' shape.
+    """
+    values = np.asarray(eigenvalues, dtype=complex)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        periodic = -2.0 * np.pi * values.real / np.abs(values.imag)
+    real = values.imag == 0
+    return np.select([~real, real & (values.real < 0), real & (values.real > 0), real & (values.real == 0)], [periodic, np.inf, -np.inf, 0.0], np.nan) + 0.0
+
+
 class Frequencies:
     """Frequencies and damping ratios of the modes of a class with an ``eigenvalues`` array (lambda [1/s] per mode)."""
 
@@ -49,6 +64,11 @@ class Frequencies:
     def damping_ratios(self):
         """zeta = -Re lambda / |lambda| per mode (:func:`damping_ratio`: 0 for a rigid-body mode's lambda = 0)."""
         return damping_ratio(self.eigenvalues)
+
+    @property
+    def log_decrements(self):
+        """delta = -2 pi Re lambda / |Im lambda| per mode (:func:`log_decrement`: +inf for a decaying real lambda)."""
+        return log_decrement(self.eigenvalues)
 
     def __len__(self):
         return len(self.eigenvalues)
@@ -141,6 +161,11 @@ class ModalResult(Frequencies):
         linearization did not say (one built by hand).
     solver : str or None
         The solver that found them: ``"dense"``, ``"arnoldi"`` or ``"slepc"``.
+    whirl : tuple of str
+        Per mode, ``"forward"`` or ``"backward"``: the sense of its lateral
+        orbit against the spin of the spinning bodies written in spatial
+        increments (:mod:`exumodal.whirl`), ``""`` where nothing spins in
+        space, for a real eigenvalue or a linear orbit.
     """
 
     eigenvalues: np.ndarray
@@ -155,11 +180,13 @@ class ModalResult(Frequencies):
     controller_participation: np.ndarray = None
     operating_point: object = None
     solver: str = None
+    whirl: tuple = None
 
     def __post_init__(self):
         for name in ("condition_numbers", "error_bounds"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, np.full(len(self.eigenvalues), np.nan))
+        object.__setattr__(self, "whirl", ("",) * len(self.eigenvalues) if self.whirl is None else tuple(self.whirl))
 
     @property
     def is_stable(self):
@@ -171,15 +198,18 @@ class ModalResult(Frequencies):
 
         Columns: mode number, kind, natural frequency f_n and damped frequency
         f_d [Hz], damping ratio zeta, Re and Im of lambda, backward error,
-        condition number and error bound of lambda, and with controller
-        states their share of the mode; then the verdict on stability and,
-        away from an equilibrium, that the modes are frozen.
+        condition number and error bound of lambda, with controller states
+        their share of the mode, and where a body spins the logarithmic
+        decrement and the whirl; then the verdict on stability and, away from
+        an equilibrium, that the modes are frozen.
         """
-        shares = self.controller_participation
+        shares, decrements = self.controller_participation, self.log_decrements
+        rotor = any(self.whirl)
         header = (
             f"{'mode':>4}  {'kind':<11}  {'f_n [Hz]':>12}  {'f_d [Hz]':>12}  {'zeta':>9}  {'Re lambda':>12}  "
             f"{'Im lambda':>12}  {'backward err':>12}  {'condition':>9}  {'error bound':>11}"
             + ("" if shares is None else f"  {'controller':>10}")
+            + (f"  {'log dec':>9}  {'whirl':<8}" if rotor else "")
         )
         rows = [header, "-" * len(header)]
         columns = zip(
@@ -197,6 +227,7 @@ class ModalResult(Frequencies):
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
                 f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"
                 + ("" if shares is None else f"  {shares[number - 1]:>10.1%}")
+                + (f"  {decrements[number - 1]:>9.4g}  {self.whirl[number - 1]:<8}" if rotor else "")
             )
         if self.band is not None:
             rows.append(str(self.band))

@@ -188,7 +188,7 @@ def _points(owner, parameters, known, any_name):
 
 
 #: the keyword arguments of :func:`exumodal.linearize` that ``sweep(linearize_options=)`` passes on
-LINEARIZE_OPTIONS = ("independent", "static_settings", "sparse")
+LINEARIZE_OPTIONS = ("independent", "static_settings", "sparse", "rotation_frame")
 
 
 def _linearize_options(owner, options):

@@ -1,4 +1,11 @@
-"""Bodies that move: the stiffness of connectors on moving 3-D rotations (issue 20).
+"""Bodies that move (issue 20): spinning rotors in the frame rotor engineers read, connectors on moving rotations,
+tops, and states that are no equilibrium or violate their joints.
+
+Rotor references (tests/rigid_bodies.py): the textbook rigid rotor in inertial coordinates (Genta, Dynamics of
+Rotating Systems, ch. 4; :func:`rigid_bodies.rotor_model`), M q'' + (D + G) q' + K q = 0 with the gyroscopic
+G = I_p Omega, eigenvalues by numpy; undamped and isotropic, its closed form: cylindrical omega = sqrt(2 k / m)
+(twice), conical I_t w^2 -+ I_p Omega w - 2 k a^2 = 0 (forward root of "-", backward of "+"), axial
+sqrt(2 k_axial / m). Log decrements delta = -2 pi Re lambda / Im lambda of those eigenvalues.
 
 Reference for K: central differences of Exudyn's own forces f(q, q') (``ComputeODE2RHS`` of an Exudyn solver
 set up here), K = -df/dq at a moving state, against the linearization's K = -df/dq of each backend. A
@@ -18,13 +25,15 @@ from exudyn.itemInterface import (
     ObjectConnectorSpringDamper,
 )
 from exudyn.rigidBodyUtilities import AngularVelocity2EulerParameters_t, AngularVelocity2RotXYZ_t, RigidBodyInertia, RotationMatrix2EulerParameters, RotationMatrix2RotXYZ
+import scipy.linalg
 from numpy.testing import assert_allclose
 
+import exumodal
 from exumodal.linearize import OperatingPoint
 from exumodal.linearize.dense import DenseBackend
 from exumodal.linearize.model import ExudynModel
 from exumodal.linearize.sparse import SparseBackend
-from rigid_bodies import NODE_TYPES, TURNS
+from rigid_bodies import NODE_TYPES, ROTOR, TURNS, rotor_model, spinning_rotor, upper_eigenvalues
 
 
 def _connector(kind, body_marker, ground_marker):
@@ -116,8 +125,6 @@ def test_a_pendulum_placed_off_its_joint_is_refused(mbs):
     constraint, and at a transient's states, it linearizes."""
     from exudyn.itemInterface import MarkerNodePosition, NodePoint, ObjectConnectorDistance, ObjectMassPoint
 
-    import exumodal
-
     ground = mbs.CreateGround(show=False)
     node = mbs.AddNode(NodePoint(referenceCoordinates=[1.0, 0.0, 0.0], initialCoordinates=[0.0, 0.29, 0.0]))
     mbs.AddObject(ObjectMassPoint(mass=2.0, nodeNumber=node))
@@ -136,3 +143,127 @@ def test_a_pendulum_placed_off_its_joint_is_refused(mbs):
     mbs.Assemble()
     with pytest.warns(exumodal.NonEquilibriumWarning):
         exumodal.linearize(mbs, at="initial")
+
+
+# --- rigid rotors -------------------------------------------------------------------------------------------------
+
+ROTOR_DAMPING = 2e3
+SPINS = pytest.mark.parametrize("spin", [100.0, 300.0, 1000.0])
+STORED = pytest.mark.parametrize("stored", ["reference", "initial"])
+ALL_NODES = pytest.mark.parametrize("node_type", list(NODE_TYPES.values()), ids=list(NODE_TYPES))
+
+
+def _elastic(result):
+    """The modes but the free torsion's double zero, ordered by Im lambda (with Re lambda for ties)."""
+    moving = np.array([value for value, kind in zip(result.eigenvalues, result.kinds) if kind != "rigid"])
+    whirl = [w for w, kind in zip(result.whirl, result.kinds) if kind != "rigid"]
+    order = np.lexsort((moving.real, moving.imag))
+    return moving[order], [whirl[i] for i in order]
+
+
+def _ordered(values):
+    values = np.asarray(values)
+    return values[np.lexsort((values.real, values.imag))]
+
+
+def reference_whirl(M, D, K, values):
+    """The whirl of each eigenvalue of the inertial rotor model from its own eigenvectors: the sense of the orbital
+    angular momentum m Im(x_a conj x_b) + I_t Im(theta_a conj theta_b) (the axis moves by theta x e = (theta_b, -theta_a))."""
+    senses = []
+    for value in values:
+        _, _, vh = np.linalg.svd(value**2 * M + value * D + K)
+        x = vh[-1].conj()
+        h = M[0, 0] * np.imag(x[0] * np.conj(x[1])) + M[2, 2] * np.imag(x[2] * np.conj(x[3]))
+        senses.append("" if abs(h) < 1e-8 * np.vdot(x, np.diag(M) * x).real else ("forward" if h > 0 else "backward"))
+    return senses
+
+
+@ALL_NODES
+@STORED
+@SPINS
+def test_a_spinning_rotor_on_damped_bearings_is_its_inertial_gyroscopic_model(mbs, node_type, stored, spin):
+    """The rotor spinning about x (turned body frame, rotation in the reference or the initial coordinates):
+    eigenvalues to 1e-8 of the largest (the tilt modes as an Exudyn transient gives them: before issue 20 the
+    Euler-parameter and Rxyz rotors came out with Re lambda off by 25 %, and in body-frame frequencies), stable,
+    the tilt modes' whirl as the inertial model's eigenvectors say, log decrements from the reference's lambda."""
+    _, mass, transverse, polar = spinning_rotor(mbs, node_type=node_type, axis=0, spin=spin, damping=ROTOR_DAMPING, turn=TURNS["skew"], stored=stored)
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # spinning: its rotation coordinates change
+        result = exumodal.modal_analysis(mbs)
+    M, D, K = rotor_model(mass, transverse, polar, bearings=(ROTOR["k"], ROTOR["k"], ROTOR_DAMPING, ROTOR_DAMPING), spin=spin)
+    lateral = upper_eigenvalues(M, D, K)
+    expected = _ordered(np.concatenate([lateral, np.roots([mass, 2 * ROTOR_DAMPING, 2 * ROTOR["k_axial"]])[:1]]))
+    assert result.kinds.count("rigid") == 2 and result.is_stable
+    moving, whirl = _elastic(result)
+    assert_allclose(moving, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+    assert_allclose(-2 * np.pi * expected.real / expected.imag, result.log_decrements[[kind != "rigid" for kind in result.kinds]][np.lexsort((moving.real, moving.imag))], rtol=1e-6)
+    tilts = [value for value in lateral if not np.isclose(value.imag, np.sqrt(2 * ROTOR["k"] / mass), rtol=0.05)]
+    assert len(tilts) == 2
+    for value, sense in zip(tilts, reference_whirl(M, D, K, tilts)):
+        assert sense in ("forward", "backward")
+        assert whirl[int(np.argmin(np.abs(moving - value)))] == sense
+    assert {whirl[int(np.argmin(np.abs(moving - value)))] for value in tilts} == {"forward", "backward"}
+
+
+@ALL_NODES
+@pytest.mark.parametrize("axis", [0, 1, 2], ids=list("xyz"))
+def test_an_undamped_rotor_against_the_closed_form(mbs, node_type, axis):
+    """Undamped, isotropic: cylindrical sqrt(2k/m) twice, conical roots of I_t w^2 -+ I_p Omega w - 2 k a^2 = 0 with
+    their whirl (the forward one rises with the spin), axial sqrt(2 k_axial / m); all undamped (log decrement 0)."""
+    spin = 600.0
+    _, mass, transverse, polar = spinning_rotor(mbs, node_type=node_type, axis=axis, spin=spin)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs)
+    a, k = ROTOR["offset"], ROTOR["k"]
+    forward = max(np.roots([transverse, -polar * spin, -2 * k * a**2]).real)
+    backward = max(np.roots([transverse, polar * spin, -2 * k * a**2]).real)
+    cylindrical, axial = np.sqrt(2 * k / mass), np.sqrt(2 * ROTOR["k_axial"] / mass)
+    moving, whirl = _elastic(result)
+    assert_allclose(moving.imag, np.sort([axial, cylindrical, cylindrical, backward, forward]), rtol=1e-9)
+    assert_allclose(moving.real, 0.0, atol=1e-9 * forward)
+    assert whirl[np.argmin(np.abs(moving.imag - forward))] == "forward"
+    assert whirl[np.argmin(np.abs(moving.imag - backward))] == "backward"
+    assert result.is_stable
+
+
+@ALL_NODES
+def test_the_body_frame_gives_the_frequencies_seen_from_the_rotor(mbs, node_type):
+    """rotation_frame='body': the same rotor in increments of its spinning body frame, whose equations are the inertial
+    ones turned by R(Omega t) (isotropic bearings: constant): q = R q_b, R' = Omega R J, so
+    M q_b'' + (D + G + 2 Omega M J) q_b' + (K + Omega^2 M J^2 + Omega (D + G) J) q_b = 0: the inertial eigenvalues
+    shifted by -+ i Omega. No whirl is read in the spinning frame."""
+    spin = 300.0
+    node, mass, transverse, polar = spinning_rotor(mbs, node_type=node_type, axis=2, spin=spin, damping=ROTOR_DAMPING)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        lin = exumodal.linearize(mbs, rotation_frame="body")
+    assert lin.rotation_frames == {int(node): "body"}
+    assert_allclose(lin.spins[int(node)], [0.0, 0.0, spin], atol=1e-12 * spin)
+    result = exumodal.solve_modes(lin)
+    M, D, K = rotor_model(mass, transverse, polar, bearings=(ROTOR["k"], ROTOR["k"], ROTOR_DAMPING, ROTOR_DAMPING), spin=spin)
+    quarter = np.array([[0.0, -1.0], [1.0, 0.0]])
+    J = scipy.linalg.block_diag(quarter, quarter)
+    body = upper_eigenvalues(M, D + 2 * spin * M @ J, K + spin**2 * M @ J @ J + spin * D @ J)
+    expected = _ordered(np.concatenate([body, np.roots([mass, 2 * ROTOR_DAMPING, 2 * ROTOR["k_axial"]])[:1]]))
+    moving, whirl = _elastic(result)
+    assert_allclose(moving, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+    assert not any(whirl)
+
+
+def test_log_decrement_conventions():
+    """-2 pi Re lambda / |Im lambda|: 2 pi zeta / sqrt(1 - zeta^2) for a damped pair; a real eigenvalue has no period:
+    +inf decaying, -inf growing, 0 at lambda = 0, NaN for NaN."""
+    from exumodal.results import log_decrement
+
+    zeta, omega = 0.05, 30.0
+    damped = omega * (-zeta + 1j * np.sqrt(1 - zeta**2))
+    assert_allclose(log_decrement([damped, damped.conjugate()]), 2 * np.pi * zeta / np.sqrt(1 - zeta**2), rtol=1e-14)
+    assert_allclose(log_decrement([0.5 + 2j]), -np.pi / 2, rtol=1e-14)
+    assert np.array_equal(log_decrement([-3.0, 2.0, 0.0, np.nan]), [np.inf, -np.inf, 0.0, np.nan], equal_nan=True)
+
+
+def test_rotation_frames_are_checked(mbs):
+    mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=1.0, inertiaTensor=np.eye(3), com=np.zeros(3)), referencePosition=[0.0, 0.0, 0.0], show=False)
+    with pytest.raises(exumodal.ParameterError, match=r"rotation_frame must be one of \(None, 'spatial', 'body'\), got 'inertial'"):
+        exumodal.linearize(mbs, rotation_frame="inertial")
+    with pytest.raises(exumodal.ParameterError, match=r"rotation_frames\[3\] must be 'spatial' or 'body', got 'world'"):
+        exumodal.LinearizedSystem(M=np.eye(1), D=np.zeros((1, 1)), K=np.eye(1), rotation_frames={3: "world"})
+

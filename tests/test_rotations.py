@@ -1,4 +1,4 @@
-"""3-D rigid bodies: the modes do not depend on the rotation parameters or on the body frame (issue 8, items 1, 2, 5).
+"""3-D rigid bodies: the modes do not depend on the rotation parameters or on the body frame (issue 8, items 1, 2, 5); spinning rotors in test_moving_bodies.py.
 
 Each model is built with Euler parameters, Tait-Bryan angles (Rxyz) and
 Exudyn's Lie-group rotation vector, and with its body frame turned three ways
@@ -28,7 +28,7 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 from exudyn.itemInterface import MarkerBodyPosition, ObjectConnectorCartesianSpringDamper, VObjectConnectorCartesianSpringDamper
-from exudyn.rigidBodyUtilities import InertiaCuboid, InertiaCylinder, RigidBodyInertia, RotationMatrixZ
+from exudyn.rigidBodyUtilities import InertiaCuboid, RigidBodyInertia, RotationMatrixZ
 
 import exumodal
 from exumodal.identify import identify_modes
@@ -192,88 +192,6 @@ def test_nutation_against_the_transient(mbs):
     omega = np.array([EulerParameters2GLocal(reference + p) @ p_t for p, p_t in zip(history.coordinates[:, columns], history.velocities[:, columns])])
     identified = identify_modes(history.time, omega[:, :2], order=2)  # the transverse components: one pair
     assert_allclose(identified.eigenvalues, [nutation], rtol=1e-6)
-
-
-# --- a rigid rotor spinning on damped isotropic bearings --------------------------------------------------------
-
-#: a steel cylinder (radius 0.1 m, length 0.5 m) on two bearings at +-0.25 m along its axis, each a Cartesian
-#: spring-damper to ground (k = 1e7 N/m across, 5e6 N/m along the axis, c in all three), spinning at 300 rad/s
-ROTOR = dict(density=7800.0, radius=0.1, length=0.5, k=1e7, k_axial=5e6, offset=0.25, spin=300.0)
-ROTOR_DAMPING = 2e3
-
-
-def gyroscopic_rotor_reference(mass, transverse, polar, *, k, k_axial, c, offset, spin):
-    """The rotor's eigenvalues in its spinning body frame (one per conjugate pair; the free torsion's zeros left out).
-
-    The textbook rigid rotor on isotropic bearings (e.g. Genta, Dynamics of Rotating Systems, ch. 4), in
-    inertial coordinates q = (x, y, theta_x, theta_y) of the centre and the small tilts: a bearing at axial
-    position s moves by u = (x + s theta_y, y - s theta_x), so K = k sum B^T B, D = c sum B^T B with
-    B = [[1, 0, 0, s], [0, 1, -s, 0]]; M = diag(m, m, I_t, I_t); the gyroscopic moment I_p Omega
-    (theta_y', -theta_x') gives G with G[2, 3] = -G[3, 2] = I_p Omega:
-
-        M q'' + (D + G) q' + K q = 0.
-
-    exumodal writes a spinning body in increments of its body frame (exumodal.linearize.charts), which turns
-    with R(Omega t) about the axis: q = R q_b with R' = Omega R J (J the quarter turn on both pairs, with which
-    M, D, K and G commute for isotropic bearings) gives constant equations
-
-        M q_b'' + (D + G + 2 Omega M J) q_b' + (K + Omega^2 M J^2 + Omega (D + G) J) q_b = 0
-
-    (their eigenvalues are the inertial ones shifted by -+ i Omega). The axial motion is m z'' + 2 c z' + 2 k_a z = 0.
-    """
-    M = np.diag([mass, mass, transverse, transverse])
-    B = sum(np.outer(row, row) for s in (-offset, offset) for row in ([1.0, 0.0, 0.0, s], [0.0, 1.0, -s, 0.0]))
-    K, D = k * B, c * B
-    G = np.zeros((4, 4))
-    G[2, 3], G[3, 2] = polar * spin, -polar * spin
-    quarter = np.array([[0.0, -1.0], [1.0, 0.0]])
-    J = scipy.linalg.block_diag(quarter, quarter)
-    D_body = D + G + 2.0 * spin * M @ J
-    K_body = K + spin**2 * M @ J @ J + spin * (D + G) @ J
-    companion = np.block([[np.zeros((4, 4)), np.eye(4)], [-np.linalg.solve(M, K_body), -np.linalg.solve(M, D_body)]])
-    values = np.concatenate([scipy.linalg.eigvals(companion), np.roots([mass, 2.0 * c, 2.0 * k_axial])])
-    return np.sort_complex(values[values.imag >= 0.0])
-
-
-@pytest.mark.parametrize("damping", [ROTOR_DAMPING, 0.0], ids=["damped", "undamped"])
-@pytest.mark.parametrize("axis", [0, 1, 2], ids=list("xyz"))
-@PARAMETERIZATIONS
-def test_spinning_rigid_rotor_on_damped_bearings(mbs, node_type, axis, damping):
-    """A rigid rotor spinning about x, y or z on damped bearings against the gyroscopic textbook model.
-
-    Reference: :func:`gyroscopic_rotor_reference` (the inertial 4-DOF rotor in its spinning frame, plus the axial
-    mode): forward and backward tilt whirl, the two translational ones and the axial mode; the free torsion is a
-    double zero. Agreement to 1e-9 of |lambda| (measured 5e-12): exact matrices both ways. Before issue 20 the
-    damped Euler-parameter (all axes) and Rxyz (spin about x or y) rotors were wrong (tilt modes' Re lambda -51.524
-    and -35.923 instead of -41.596 and -45.851): Exudyn's analytic connector Jacobian omits d(c v_marker)/dq.
-    The reference was checked once against Exudyn's transient of the Euler-parameter rotor spinning about z
-    (h = 1e-5 s, 0.15 s, the axis direction's x, y by the matrix pencil): inertial tilt poles -41.5957 + 628.4324i
-    and -45.8511 + 692.7206i, the reference's -41.5963 + 628.4363i and -45.8514 + 692.7220i (these are the
-    body-frame 928.44 - 300 and 392.72 + 300 1/s).
-    """
-    e = np.eye(3)[axis]
-    inertia = InertiaCylinder(density=ROTOR["density"], length=ROTOR["length"], outerRadius=ROTOR["radius"], axis=axis)
-    ground = mbs.CreateGround(show=False)
-    # no initialRotationMatrix: CreateRigidBody then sets the spin as given (see DESIGN, 2026-12-18)
-    body = mbs.CreateRigidBody(inertia=inertia, referencePosition=[0.0, 0.0, 0.0], initialAngularVelocity=ROTOR["spin"] * e, nodeType=node_type, show=False)
-    stiffness = np.full(3, ROTOR["k"])
-    stiffness[axis] = ROTOR["k_axial"]
-    for s in (-ROTOR["offset"], ROTOR["offset"]):
-        bearing = mbs.AddMarker(MarkerBodyPosition(bodyNumber=body, localPosition=list(s * e)))
-        seat = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=list(s * e)))
-        mbs.AddObject(ObjectConnectorCartesianSpringDamper(markerNumbers=[bearing, seat], stiffness=list(stiffness), damping=[damping] * 3))
-    with pytest.warns(exumodal.NonEquilibriumWarning):  # spinning: its rotation coordinates change
-        result = exumodal.modal_analysis(mbs)
-    principal = inertia.Inertia()
-    transverse, polar = principal[(axis + 1) % 3, (axis + 1) % 3], principal[axis, axis]
-    expected = gyroscopic_rotor_reference(
-        inertia.Mass(), transverse, polar, k=ROTOR["k"], k_axial=ROTOR["k_axial"], c=damping, offset=ROTOR["offset"], spin=ROTOR["spin"]
-    )
-    assert result.kinds.count("rigid") == 2
-    moving = result.eigenvalues[[kind != "rigid" for kind in result.kinds]]
-    assert len(moving) == len(expected) == 5
-    order = lambda values: values[np.argsort(values.imag)]  # noqa: E731  (the five frequencies are distinct)
-    assert_allclose(order(moving), order(expected), rtol=0, atol=1e-9 * np.abs(expected).max())
 
 
 #: a body (m = 3 kg, principal inertias 0.5, 0.8, 1.1 kg m^2 in its body frame) on three isotropic spring-dampers

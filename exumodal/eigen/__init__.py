@@ -19,6 +19,7 @@ from ..errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
 from ..linearize import LinearizedSystem, linearize
 from ..participation import controller_participation
 from ..results import ModalResult
+from ..whirl import whirl
 from .dense import constraint_basis, dense_eigenpairs
 from .factorization import METHODS
 from .pencil import classified, normalized, orthogonalize_repeated
@@ -292,6 +293,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
         controller_participation=controller_participation(lin, eigenvalues, right, left),
         operating_point=lin.operating_point,
         solver=solver,
+        whirl=whirl(lin, eigenvalues, right),
     )
 
 

@@ -31,6 +31,7 @@ from .charts import ModelCoordinates, coordinate_chart
 from .dense import DenseBackend
 from .evaluation import consistent_initial_state as _consistent_initial_state
 from .evaluation import evaluate, first_order_rates, massless_coordinates
+from .increments import ROTATION_FRAMES
 from .model import ExudynModel, coordinate_labels, coordinate_names, global_index
 from .operating_point import EQUILIBRIUM_TOLERANCE, consistent, equilibrium_residuals, is_equilibrium, locate
 from .sparse import SparseBackend
@@ -93,7 +94,7 @@ def _backend(model, sparse, independent):
     return SparseBackend(model) if sparse else DenseBackend(model)
 
 
-def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None, sparse=None):
+def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None, sparse=None, rotation_frame=None):
     """Linearize an Exudyn system about an operating point.
 
     Parameters
@@ -143,6 +144,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         coordinate counts squared, summed, at most :data:`DENSE_NODES` of
         n^2: a kinematic tree's joint angles on one node make its mass
         matrix dense), dense otherwise.
+    rotation_frame : str, optional
+        The frame of a 3-D rigid body's increments where they are used:
+        ``"spatial"`` (R = exp([theta]) R0, translations and rotations along
+        the inertial axes) or ``"body"`` (R = R0 exp([theta]), along the body's
+        axes moving with it). Default None: spatial for a body spinning about
+        an axis of rotational symmetry of its inertia (a rotor: its modes are
+        then the inertial forward and backward whirl, time-invariant also on
+        anisotropic bearings), body otherwise; ``LinearizedSystem.rotation_frames``
+        says which per node.
 
     Returns
     -------
@@ -240,6 +250,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     array([[100.]])
     """
     model = ExudynModel(mbs)
+    if rotation_frame not in ROTATION_FRAMES:
+        raise ParameterError(f"linearize: rotation_frame must be one of {ROTATION_FRAMES}, got {rotation_frame!r}")
     backend = _backend(model, sparse, independent)
     point, evaluation = locate(model, at, backend, static_settings)
     consistent(model, point)
@@ -249,7 +261,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         evaluation = evaluate(model, point, backend, include_controllers=include_controllers)
     residuals = equilibrium_residuals(evaluation, model.info.length)
     equilibrium = is_equilibrium(residuals)
-    chart = coordinate_chart(model, evaluation, equilibrium, independent)
+    chart = coordinate_chart(model, evaluation, equilibrium, independent, rotation_frame)
     if evaluation.is_sparse and not isinstance(chart, ModelCoordinates):  # off an equilibrium: a dense route after all
         if sparse:
             what = "3-D rigid bodies is linearized in their body-frame increments" if model.info.rotation_node_types else "nonlinear constraints is linearized in independent coordinates"

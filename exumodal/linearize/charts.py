@@ -39,7 +39,8 @@ class Equations:
 
     ``errors`` estimate (2-norms) the errors of (D, K); ``to_model`` maps the
     chart's coordinates to the model's (None: they are the model's);
-    ``written_in`` says which coordinates they are, in words.
+    ``written_in`` says which coordinates they are, in words; ``rotation_frames`` and ``spins``
+    the frame of each rigid node's increments and its angular velocity along that frame's axes.
     """
 
     M: object
@@ -54,6 +55,8 @@ class Equations:
     constraint_jacobian: object = None
     to_model: object = None
     model_labels: tuple = ()
+    rotation_frames: dict = None
+    spins: dict = None
 
     def system(self, **fields):
         """The :class:`LinearizedSystem` of these equations; ``fields``: the others (time, multipliers, ...)."""
@@ -69,6 +72,8 @@ class Equations:
             velocities=self.velocities,
             accelerations=self.accelerations,
             uncertainty=relative_uncertainty(self.M, self.D, self.K, self.errors),
+            rotation_frames=self.rotation_frames,
+            spins=self.spins,
             **fields,
         )
 
@@ -116,29 +121,33 @@ class IndependentCoordinates:
     """Independent coordinates: 3-D rigid bodies as body-frame increments, the constraints eliminated (dense only).
 
     ``independent``: the coordinates a user chose (see :func:`exumodal.linearize`), or None (a pivoted
-    factorization of the constraint Jacobian chooses).
+    factorization of the constraint Jacobian chooses); ``rotation_frame``: the frame of the rigid bodies'
+    increments (:data:`.increments.ROTATION_FRAMES`).
     """
 
-    def __init__(self, model, independent=None):
-        self.model, self.independent = model, independent
+    def __init__(self, model, independent=None, rotation_frame=None):
+        self.model, self.independent, self.rotation_frame = model, independent, rotation_frame
 
     def equations(self, evaluation):
         """The :class:`Equations` of ``evaluation`` (dense) in the independent coordinates."""
         e, point, model = evaluation, evaluation.point, self.model
-        charts = NodeCharts(model.info, point)
+        charts = NodeCharts(model.info, point, self.rotation_frame, model.rigid_body_inertias)
         with model.session(point):
             partition = Partition(model, charts, self.independent)
             rates = [rate[partition.independent] for rate in charts.operating_rates(e.accelerations)]
             residual = e.M @ e.accelerations - e.forces
             reduced = reduced_matrices(partition, rates, (e.M, e.D, e.K, residual), e.errors)
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
+        if charts.frames:
+            where = {"spatial": "in space", "body": "in its body frame"}
+            written_in += " (the increments of " + ", ".join(f"node {node} {where[frame]}" for node, frame in charts.frames.items()) + ")"
         return Equations(
             reduced.M, reduced.D, reduced.K, partition.labels, reduced.errors, point.coordinates, point.velocities, e.accelerations, written_in,
-            to_model=reduced.to_model, model_labels=model.info.labels,
+            to_model=reduced.to_model, model_labels=model.info.labels, rotation_frames=charts.frames, spins=charts.spins,
         )
 
 
-def coordinate_chart(model, evaluation, equilibrium, independent=None):
+def coordinate_chart(model, evaluation, equilibrium, independent=None, rotation_frame=None):
     """The chart a linearization is written in (:class:`ModelCoordinates` or :class:`IndependentCoordinates`).
 
     The model's coordinates unless ``independent`` is given, or 3-D rigid bodies are away from an equilibrium
@@ -159,4 +168,4 @@ def coordinate_chart(model, evaluation, equilibrium, independent=None):
             f"{model.owner}: first-order (ODE1) coordinates are linearized in the model's coordinates only: not with "
             "independent=, 3-D rigid bodies, or constraints away from an equilibrium"
         )
-    return IndependentCoordinates(model, independent)
+    return IndependentCoordinates(model, independent, rotation_frame)

@@ -9,10 +9,9 @@ and inertia forces.
 
 import numpy as np
 
-from .differences import columns, relative_steps
-from .evaluation import Jacobians, changes_with_configuration
+from .differences import CENTRAL_4, columns, relative_steps
+from .evaluation import DIFFERENCE_ACCURACY, Jacobians, changes_with_configuration
 from .model import ITEM
-from .sparse import moving_connector_stiffness
 
 # relative step of Exudyn's (forward-difference) numerical Jacobians of loads and of objects
 # without analytic Jacobians; two steps, h and h/2, combined by Richardson extrapolation give
@@ -20,6 +19,9 @@ from .sparse import moving_connector_stiffness
 _RICHARDSON_STEP = 1e-4
 # relative step of the central differences of reaction and inertia forces (round-off / step: 1e-10)
 _DIFFERENCE_STEP = 1e-6
+# relative step of the fourth-order central differences of the forces on turning rotation parameters: truncation
+# step^4 (1e-12 on a radian), round-off eps I Omega^2 / step
+_FORCE_STEP = 1e-3
 
 
 class DenseBackend:
@@ -56,16 +58,52 @@ class DenseBackend:
                 results.append(self.model.stiffness_and_damping())
         (K1, D1), (K2, D2) = results
         errors = tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(a - b) for a, b in ((D1, D2), (K1, K2)))
-        return 2.0 * K2 - K1, 2.0 * D2 - D1, errors
+        K, D = 2.0 * K2 - K1, 2.0 * D2 - D1
+        moving = self._moving_rotations(point)
+        if moving.size:
+            K_moving, D_moving = self._force_columns(point, moving)
+            K[:, moving], D[:, moving] = K_moving, D_moving
+            errors = tuple(error + DIFFERENCE_ACCURACY * np.linalg.norm(columns) for error, columns in zip(errors, (D_moving, K_moving)))
+        return K, D, errors
+
+    def _moving_rotations(self, point):
+        """The rotation coordinates of the Euler-parameter and Rxyz nodes that turn at ``point``."""
+        info = self.model.info
+        turning = np.zeros(info.n, dtype=bool)
+        for ltg in info.node_coordinates:
+            rotation = ltg[info.parameter_rotations[ltg]]
+            turning[rotation] = np.any(point.velocities[rotation] != 0.0)
+        return np.flatnonzero(turning)
+
+    def _force_columns(self, point, indices):
+        """-df/dq and -df/dq' in the columns ``indices``, by central differences of Exudyn's forces f(q, q').
+
+        On turning rotation parameters Exudyn's Jacobians are not enough: its analytic connector Jacobians
+        leave out d(c v_marker)/dq (c Omega s at speed), and its forward differences of a body's inertia
+        forces, of size I Omega^2, lose digits to round-off over their small absolute steps (1e-7 relative
+        at 1000 rad/s on Rxyz).
+        """
+        model, n = self.model, self.model.info.n
+        state = np.concatenate([point.coordinates, point.velocities])
+        both = np.concatenate([indices, n + indices])
+        # the rates' steps on the scale of the fastest: forces of size I Omega^2 cancel to the small ones measured
+        speed = max(1.0, float(np.abs(point.velocities[indices]).max()))
+        steps = np.concatenate([relative_steps(point.coordinates, indices, _FORCE_STEP), np.full(len(indices), _FORCE_STEP * speed)])
+
+        def forces(x):
+            model.set_state(x[:n], x[n:], point.time)
+            return model.forces()
+
+        with model.session(point):
+            derivatives = -columns(forces, state, both, steps, CENTRAL_4)
+        return derivatives[:, : len(indices)], derivatives[:, len(indices) :]
 
     def jacobians(self, point):
         """K, D of the closed loop at ``point`` and their open-loop parts (:class:`.evaluation.Jacobians`).
 
         The load user functions' part is the difference of the Jacobians with and without them (Exudyn
         differentiates them by their marker's coordinates and those declared with
-        ``AddODE2LoadDependencies``); the controllers' part is their items' own matrices. On moving Euler-parameter
-        and Rxyz nodes the connectors' stiffness comes from their LHS's differences
-        (:func:`.sparse.moving_connector_stiffness`).
+        ``AddODE2LoadDependencies``); the controllers' part is their items' own matrices.
         """
         model = self.model
         K, D, errors = self._extrapolated(point)
@@ -74,10 +112,6 @@ class DenseBackend:
             with model.without_load_user_functions(model.info.feedback_loads):
                 K_passive, D_passive, mechanics_errors = self._extrapolated(point)
             K_user, D_user = K - K_passive, D - D_passive
-        with model.session(point):
-            moving, moving_error = moving_connector_stiffness(model)
-        K = K + moving.toarray()
-        errors, mechanics_errors = ((error_D, error_K + moving_error) for error_D, error_K in (errors, mechanics_errors))
         K_controllers, D_controllers = np.zeros_like(K), np.zeros_like(D)
         for _, ltg, stiffness, damping in model.controller_matrices():
             np.add.at(K_controllers, (ltg[:, None], ltg[None, :]), stiffness)

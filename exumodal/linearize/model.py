@@ -504,6 +504,22 @@ class ExudynModel:
             if node_type == "RigidBodyEP"
         )
 
+    @cached_property
+    def rigid_body_inertias(self):
+        """{node: (inertia tensor about the node, centre of mass)}, in the body frame, of each node that carries exactly
+        one ``ObjectRigidBody`` (Exudyn stores its inertia about the node as [J_xx, J_yy, J_zz, J_yz, J_xz, J_xy])."""
+        bodies = {}
+        for number in range(self.mbs.systemData.NumberOfObjects()):
+            data = self.mbs.GetObject(number)
+            if data["objectType"] == "RigidBody":
+                bodies.setdefault(int(data["nodeNumber"]), []).append(data)
+        inertias = {}
+        for node, found in bodies.items():
+            if len(found) == 1:
+                xx, yy, zz, yz, xz, xy = np.asarray(found[0]["inertia"], dtype=float)
+                inertias[node] = (np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), np.asarray(found[0]["centerOfMass"], dtype=float))
+        return inertias
+
     def first_order_objects(self):
         """``"number (name)"`` of every object with first-order (ODE1) coordinates."""
         data = self.mbs.systemData

@@ -173,6 +173,13 @@ class LinearizedSystem:
         all of Exudyn's coordinates (:func:`exumodal.linearize` sets it; rows
         a linearization leaves out, a classical analysis's controller states,
         are in it); default None: not known.
+    rotation_frames : dict, optional
+        {node: ``"spatial"`` or ``"body"``}: the frame of the increments
+        (``rx``, ``ry``, ``rz``, ``tx``, ``ty``, ``tz``) each 3-D rigid-body node
+        is written in, where its coordinates are increments; default none.
+    spins : dict, optional
+        {node: angular velocity [rad/s] at the operating point along the axes
+        of that node's frame}, for the nodes of ``rotation_frames``; default none.
     """
 
     M: np.ndarray
@@ -191,6 +198,8 @@ class LinearizedSystem:
     uncertainty: float = 0.0
     controller_states: np.ndarray = None
     operating_point: OperatingPoint = None
+    rotation_frames: dict = None
+    spins: dict = None
 
     def __post_init__(self):
         owner = "LinearizedSystem"
@@ -234,6 +243,15 @@ class LinearizedSystem:
         put("controller_states", mask)
         if self.operating_point is not None and not isinstance(self.operating_point, OperatingPoint):
             raise InputTypeError(f"{owner}: operating_point must be an OperatingPoint or None, got {type(self.operating_point).__name__}")
+        frames = dict(self.rotation_frames or {})
+        for node, frame in frames.items():
+            if frame not in ("spatial", "body"):
+                raise ParameterError(f"{owner}: rotation_frames[{node}] must be 'spatial' or 'body', got {frame!r}")
+        put("rotation_frames", frames)
+        spins = {node: frozen_array(owner, f"spins[{node}]", spin, (3,)) for node, spin in (self.spins or {}).items()}
+        if not spins.keys() <= frames.keys():
+            raise ParameterError(f"{owner}: spins has nodes {sorted(spins.keys() - frames.keys())} that rotation_frames does not")
+        put("spins", spins)
 
     def without_coordinates(self, mask):
         """The system without the model coordinates of ``mask`` (bool per model coordinate), which nothing else may touch.
@@ -264,6 +282,8 @@ class LinearizedSystem:
             uncertainty=self.uncertainty,
             controller_states=self.controller_states[keep_model],
             operating_point=self.operating_point,
+            rotation_frames=self.rotation_frames,
+            spins=self.spins,
         )
 
     def to_statespace(self, *, inputs, outputs, name=None):
