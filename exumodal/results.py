@@ -118,7 +118,9 @@ class ModalResult(Frequencies):
     backward_errors : numpy.ndarray
         ||P(lambda) phi|| / ((|lambda|^2 ||M|| + |lambda| ||D|| + ||K||) ||phi||)
         per mode (2-norms): the relative change of M, D, K for which the mode
-        is exact. Near 1e-16 is round-off; above 1e-8 the mode is unreliable.
+        is exact. Near 1e-16 is round-off; above 1e-8 (and above the
+        linearization's ``uncertainty``, where that is larger) the solve lost
+        accuracy, and an AccuracyWarning says so.
     kinds : tuple of str
         Per mode: ``'rigid'`` (lambda = 0 within its error bound: a free body,
         a mechanism), ``'unstable'`` (Re lambda above its error bound: the

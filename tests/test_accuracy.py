@@ -571,6 +571,26 @@ def test_accuracy_warning_names_the_modes_with_backward_errors_above_1e_8(mbs, m
     assert_allclose(float(match[2]), errors[-1], rtol=5e-2 + (SPARSE_NORMS if lin.is_sparse else 0.0))
 
 
+@pytest.mark.parametrize("system", ["dense", "sparse"])
+def test_backward_errors_within_the_linearizations_uncertainty_raise_no_accuracy_warning(mbs, system, monkeypatch):
+    """The same inexact solve (backward errors up to 1e-7) of matrices known only to 1e-6 (lin.uncertainty): the
+    solve lost nothing the linearization had, and the error bounds cover both; at 3e-8 the largest is named."""
+    lin, kwargs = SYSTEMS[system](mbs)
+    reference = exumodal.solve_modes(lin, **kwargs)
+    above = reference.natural_frequencies[-1]
+    amount = {"dense": 1e-7, "sparse": 1.2e-6}[system]
+    inexact(monkeypatch, lambda values: np.where(np.isclose(np.abs(values), above, rtol=1e-9), amount, 0.0))
+    for uncertainty, warned in ((1e-6, False), (3e-8, True)):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = exumodal.solve_modes(dataclasses.replace(lin, uncertainty=uncertainty), **kwargs)
+        messages = _accuracy_warnings(caught)
+        assert bool(messages) == warned, messages
+        if warned:
+            assert messages[0].endswith("(> 1e-8 and the linearization's uncertainty 3.0e-08)"), messages
+        assert np.all(result.error_bounds >= np.abs(result.eigenvalues - reference.eigenvalues)), result.error_bounds
+
+
 @SYSTEM_CASES
 def test_a_good_solve_raises_no_accuracy_warning(mbs, system):
     """Round-off backward errors (below 1e-13 on these systems): no AccuracyWarning, with every warning recorded."""

@@ -20,11 +20,19 @@ import pytest
 from exudyn.itemInterface import (
     MarkerBodyPosition,
     MarkerBodyRigid,
+    MarkerNodeCoordinate,
     ObjectConnectorCartesianSpringDamper,
     ObjectConnectorRigidBodySpringDamper,
     ObjectConnectorSpringDamper,
 )
-from exudyn.rigidBodyUtilities import AngularVelocity2EulerParameters_t, AngularVelocity2RotXYZ_t, RigidBodyInertia, RotationMatrix2EulerParameters, RotationMatrix2RotXYZ
+from exudyn.rigidBodyUtilities import (
+    AngularVelocity2EulerParameters_t,
+    AngularVelocity2RotXYZ_t,
+    InertiaCylinder,
+    RigidBodyInertia,
+    RotationMatrix2EulerParameters,
+    RotationMatrix2RotXYZ,
+)
 import scipy.linalg
 from numpy.testing import assert_allclose
 
@@ -33,7 +41,7 @@ from exumodal.linearize import OperatingPoint
 from exumodal.linearize.dense import DenseBackend
 from exumodal.linearize.model import ExudynModel
 from exumodal.linearize.sparse import SparseBackend
-from rigid_bodies import NODE_TYPES, ROTOR, TURNS, rotor_model, spinning_rotor, upper_eigenvalues
+from rigid_bodies import GRAVITY, NODE_TYPES, ROTOR, TURNS, initial_rates, rotor_model, spinning_rotor, turned_inertia, upper_eigenvalues
 
 
 def _connector(kind, body_marker, ground_marker):
@@ -267,3 +275,131 @@ def test_rotation_frames_are_checked(mbs):
     with pytest.raises(exumodal.ParameterError, match=r"rotation_frames\[3\] must be 'spatial' or 'body', got 'world'"):
         exumodal.LinearizedSystem(M=np.eye(1), D=np.zeros((1, 1)), K=np.eye(1), rotation_frames={3: "world"})
 
+
+
+def _anisotropic_rotor(mbs, node_type, spin, controlled=True):
+    """The rotor spinning about x on bearings stiffer and more damped along y than z, and (``controlled``) a PD
+    controller acting along y only on its centre (an active magnetic bearing on one axis): time-invariant in space,
+    periodic in the body frame. Returns the node, the inertial model's M, D, K (lateral axes y, z) and the axial mode's
+    eigenvalue."""
+    k_y, k_z, c_y, c_z, kp, kd = 1.0e7, 6.0e6, 2.0e3, 1.0e3, 4.0e6, 1.5e3
+    stiffness = [ROTOR["k_axial"], k_y, k_z]
+    node, mass, transverse, polar = spinning_rotor(
+        mbs, node_type=node_type, axis=0, spin=spin, stiffness=stiffness, damping=[ROTOR_DAMPING, c_y, c_z], turn=TURNS["tilted"]
+    )
+    extra_stiffness, extra_damping = np.zeros((4, 4)), np.zeros((4, 4))
+    if controlled:
+        sensor = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=1))
+        exumodal.PDController(mbs, sensor=sensor, kp=kp, kd=kd, name="amb_y")
+        extra_stiffness[0, 0], extra_damping[0, 0] = kp, kd
+    model = rotor_model(mass, transverse, polar, bearings=(k_y, k_z, c_y, c_z), spin=spin, extra_stiffness=extra_stiffness, extra_damping=extra_damping)
+    axial = np.roots([mass, 2 * ROTOR_DAMPING, 2 * ROTOR["k_axial"]])
+    return node, model, axial[axial.imag > 0][0]
+
+
+@ALL_NODES
+@pytest.mark.parametrize("controlled", [False, True], ids=["anisotropic", "one-axis-PD"])
+def test_a_rotor_on_anisotropic_bearings_is_time_invariant_in_space(mbs, node_type, controlled):
+    """Anisotropic bearings, and a PD bearing on one axis: in spatial increments the inertial model's eigenvalues (to
+    1e-8) and stability. In the body frame these equations are periodic (before issue 20: 'unstable', Re lambda
+    +7.87 where the truth is -0.002)."""
+    spin = 300.0
+    _, (M, D, K), axial = _anisotropic_rotor(mbs, node_type, spin, controlled)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs)
+    expected = upper_eigenvalues(M, D, K)
+    moving, _ = _elastic(result)
+    assert np.abs(moving - axial).min() <= 1e-8 * abs(axial)
+    lateral = moving[np.abs(moving - axial) > 1e-8 * abs(axial)]
+    assert_allclose(_ordered(lateral), _ordered(expected), rtol=0, atol=1e-8 * np.abs(expected).max())
+    assert result.is_stable and all(expected.real < 0)
+
+
+def test_the_transient_of_the_one_axis_pd_rotor_has_the_predicted_poles(mbs):
+    """The Euler-parameter rotor with its one-axis PD bearing, released with a small lateral velocity and tilt rate:
+    the poles the matrix pencil identifies from the centre's lateral displacement and the axis direction's
+    (R(p) e, spin-independent) are the modal analysis's, to 1e-4 (the integrator's period error (omega h)^2 / 12:
+    4e-6 at h = 1e-5 s)."""
+    from exudyn.rigidBodyUtilities import EulerParameters2RotationMatrix
+
+    from exumodal.identify import identify_modes
+
+    spin, node_type = 300.0, NODE_TYPES["euler-parameters"]
+    node, (M, D, K), axial = _anisotropic_rotor(mbs, node_type, spin)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs)
+    predicted = [value for value in result.eigenvalues if value.imag > 0 and abs(value - axial) > 1e-6 * abs(axial)]  # the lateral ones
+    assert len(predicted) == 4
+    turn = TURNS["tilted"]
+    rates = initial_rates(node_type, np.array([spin, 0.3, -0.2]), turn)
+    mbs.SetNodeParameter(node, "initialVelocities", [0.0, 1e-3, -2e-3] + list(rates))
+    mbs.Assemble()
+    history = exumodal.simulate(mbs, 0.1, step=1e-5)
+    translation = history.coordinates[:, [history.column(f"node{node}/q{i}") for i in (1, 2)]]
+    columns = [history.column(f"node{node}/q{i}") for i in range(3, 7)]
+    reference = np.array(mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Reference))[columns]
+    axis = np.array([EulerParameters2RotationMatrix(reference + p) @ (turn.T @ [1.0, 0.0, 0.0]) for p in history.coordinates[:, columns]])
+    signals = np.hstack([translation, ROTOR["offset"] * axis[:, 1:]])
+    identified = identify_modes(history.time, signals, order=8)
+    found = identified.eigenvalues[identified.eigenvalues.imag > 0]
+    assert_allclose(_ordered(found), _ordered(predicted), rtol=1e-4)
+    assert_allclose(_ordered(predicted), _ordered(upper_eigenvalues(M, D, K)), rtol=1e-8)
+
+
+# --- a sleeping top ---------------------------------------------------------------------------------------------
+
+TOP = dict(density=7800.0, radius=0.05, thickness=0.02, height=0.1)
+
+
+def sleeping_top(mbs, node_type, spin, turn=TURNS["skew"]):
+    """A disk (radius 0.05 m, 0.02 m thick, steel) at height 0.1 m above a spherical joint at the origin, spinning
+    upright about the vertical z at ``spin`` under gravity -z; its body frame turned by ``turn``, the node at the
+    centre of mass. Returns the inertial model of small tilts: M = I_1 (about the pivot), G = I_3 Omega, K = -m g l."""
+    disk = InertiaCylinder(density=TOP["density"], length=TOP["thickness"], outerRadius=TOP["radius"], axis=2)
+    body = mbs.CreateRigidBody(
+        inertia=turned_inertia(disk, turn), referencePosition=[0.0, 0.0, TOP["height"]], referenceRotationMatrix=turn,
+        gravity=[0.0, 0.0, -GRAVITY], nodeType=node_type, show=False,
+    )
+    node = mbs.GetObject(body)["nodeNumber"]
+    mbs.SetNodeParameter(node, "initialVelocities", [0.0, 0.0, 0.0] + list(initial_rates(node_type, [0.0, 0.0, spin], turn)))
+    ground = mbs.CreateGround(show=False)
+    mbs.CreateSphericalJoint(bodyNumbers=[ground, body], position=[0.0, 0.0, 0.0], show=False)
+    moments, mass, height = disk.Inertia(), disk.Mass(), TOP["height"]
+    pivot, polar = moments[0, 0] + mass * height**2, moments[2, 2]
+    M = np.diag([pivot, pivot])
+    G = np.array([[0.0, polar * spin], [-polar * spin, 0.0]])
+    return M, G, -mass * GRAVITY * height * np.eye(2)
+
+
+def critical_spin():
+    """I_3 Omega_c = 2 sqrt(I_1 m g l): the slowest spin at which the top sleeps."""
+    disk = InertiaCylinder(density=TOP["density"], length=TOP["thickness"], outerRadius=TOP["radius"], axis=2)
+    moments, mass, height = disk.Inertia(), disk.Mass(), TOP["height"]
+    return 2.0 * np.sqrt((moments[0, 0] + mass * height**2) * mass * GRAVITY * height) / moments[2, 2]
+
+
+@ALL_NODES
+@pytest.mark.parametrize("frame", [None, "body"], ids=["default", "body"])
+@pytest.mark.parametrize("spin", [50.0, 300.0, 1000.0])
+def test_a_sleeping_top_is_stable_above_its_critical_spin(mbs, node_type, frame, spin):
+    """Above Omega_c (164 rad/s) the tilts are undamped nutation and precession, I_1 s^2 -+ i I_3 Omega s - m g l = 0,
+    both forward; below it one grows. A conservative system is never called unstable (before issue 20 the Rxyz top in
+    body-frame increments came out with Re lambda +1.04e-5 against an error bound of 6.4e-6 at Omega = 400)."""
+    assert_allclose(critical_spin(), 163.606, rtol=1e-5)
+    M, G, K = sleeping_top(mbs, node_type, spin)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs, rotation_frame=frame)
+    moving = result.eigenvalues[[kind != "rigid" for kind in result.kinds]]
+    expected = upper_eigenvalues(M, G, K)
+    if spin > critical_spin():
+        assert result.is_stable
+        assert len(moving) == 2
+        if frame is None:  # in space: the inertial frequencies and their whirl
+            assert_allclose(_ordered(moving), _ordered(expected), rtol=0, atol=1e-8 * np.abs(expected).max())
+            assert [sense for sense, kind in zip(result.whirl, result.kinds) if kind != "rigid"] == ["forward", "forward"]
+        else:  # seen from the spinning body: the same growth rates (none)
+            assert_allclose(moving.real, 0.0, atol=1e-8 * np.abs(expected).max())
+    else:
+        assert not result.is_stable
+        assert "unstable" in result.kinds
+        assert_allclose(max(moving.real), max(expected.real), rtol=1e-8)

@@ -277,7 +277,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
     errors = pairs.pencil.backward_errors(eigenvalues, shapes)
     right, left = pairs.to_coordinates @ shapes, pairs.to_coordinates @ modes.left  # in the linearization's coordinates
     # the sparse solvers' constraints are bordered, not eliminated: each mode's G x is checked
-    _warn_unreliable(errors, None if band is None else constraint_residuals(lin.constraint_jacobian, right))
+    _warn_unreliable(errors, None if band is None else constraint_residuals(lin.constraint_jacobian, right), lin.uncertainty)
     with np.errstate(divide="ignore", invalid="ignore"):
         relative_conditions = np.where(eigenvalues != 0, modes.conditions / np.abs(eigenvalues), np.inf)
     return ModalResult(
@@ -297,11 +297,15 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
     )
 
 
-def _warn_unreliable(errors, constraint_residuals):
-    unreliable = np.flatnonzero(errors > _RELIABLE)
+def _warn_unreliable(errors, constraint_residuals, uncertainty):
+    # the solve's own loss: backward errors beyond 1e-8 and beyond what the linearization's uncertainty puts in M, D, K
+    # (the error bounds cover both; a rigid mode's lambda, set to 0 within its bound, has the latter's residual)
+    reliable = max(_RELIABLE, uncertainty)
+    unreliable = np.flatnonzero(errors > reliable)
     if unreliable.size:
         warnings.warn(
-            f"solve_modes: modes {(unreliable + 1).tolist()} have backward errors up to {errors.max():.1e} (> 1e-8)",
+            f"solve_modes: modes {(unreliable + 1).tolist()} have backward errors up to {errors.max():.1e} (> 1e-8"
+            + ("" if uncertainty <= _RELIABLE else f" and the linearization's uncertainty {uncertainty:.1e}") + ")",
             AccuracyWarning,
             stacklevel=4,
         )

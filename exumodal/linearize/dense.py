@@ -57,31 +57,28 @@ class DenseBackend:
             with self.model.session(point, numerical_step=step):
                 results.append(self.model.stiffness_and_damping())
         (K1, D1), (K2, D2) = results
-        errors = tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(a - b) for a, b in ((D1, D2), (K1, K2)))
         K, D = 2.0 * K2 - K1, 2.0 * D2 - D1
+        changes = [D1 - D2, K1 - K2]
         moving = self._moving_rotations(point)
         if moving.size:
             K_moving, D_moving = self._force_columns(point, moving)
             K[:, moving], D[:, moving] = K_moving, D_moving
-            errors = tuple(error + DIFFERENCE_ACCURACY * np.linalg.norm(columns) for error, columns in zip(errors, (D_moving, K_moving)))
-        return K, D, errors
+            for change, replaced in zip(changes, (D_moving, K_moving)):
+                change[:, moving] = DIFFERENCE_ACCURACY * replaced / (10.0 * _RICHARDSON_STEP)
+        return K, D, tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(change) for change in changes)
 
     def _moving_rotations(self, point):
-        """The rotation coordinates of the Euler-parameter and Rxyz nodes that turn at ``point``."""
-        info = self.model.info
-        turning = np.zeros(info.n, dtype=bool)
-        for ltg in info.node_coordinates:
-            rotation = ltg[info.parameter_rotations[ltg]]
-            turning[rotation] = np.any(point.velocities[rotation] != 0.0)
-        return np.flatnonzero(turning)
+        """The rotation coordinates of the 3-D rigid-body nodes that turn at ``point``."""
+        turning = [rotation for _, rotation in self.model.info.rotation_coordinates if np.any(point.velocities[rotation] != 0.0)]
+        return np.concatenate(turning) if turning else np.zeros(0, dtype=int)
 
     def _force_columns(self, point, indices):
         """-df/dq and -df/dq' in the columns ``indices``, by central differences of Exudyn's forces f(q, q').
 
-        On turning rotation parameters Exudyn's Jacobians are not enough: its analytic connector Jacobians
-        leave out d(c v_marker)/dq (c Omega s at speed), and its forward differences of a body's inertia
-        forces, of size I Omega^2, lose digits to round-off over their small absolute steps (1e-7 relative
-        at 1000 rad/s on Rxyz).
+        On turning rotations Exudyn's Jacobians are not enough: its analytic connector Jacobians leave out
+        d(c v_marker)/dq on Euler parameters and Rxyz (c Omega s at speed), and its forward differences of a
+        body's inertia forces, of size I Omega^2, lose digits to round-off over their small absolute steps
+        (1e-7 relative at 1000 rad/s on Rxyz; on the Lie-group node a top's error passed its bound at 3000 rad/s).
         """
         model, n = self.model, self.model.info.n
         state = np.concatenate([point.coordinates, point.velocities])

@@ -15,13 +15,15 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from ..numerics import random_generator
-from .differences import CENTRAL_4, FORWARD_2, columns, directional, relative_steps
+from .differences import CENTRAL_6, FORWARD_2, columns, directional, relative_steps
 
 #: relative error of what central differences of Exudyn's quantities add (reaction forces, inertia forces,
 #: first-order couplings: truncation and round-off, 1e-11 .. 1e-12 was seen)
 DIFFERENCE_ACCURACY = 1e-9
-# the charts' step: this fraction of the model's length scale along the motion (the curvature term)
-_STEP = 1e-3
+# the curvature term's step: this fraction of the model's length scale along the motion, with the sixth-order stencil
+# (truncation 1e-12 on a pendulum; the round-off of C_q q' over it, amplified where a fast spin makes its terms large,
+# was 1e-7 of a top's stiffness with the fourth-order stencil at a tenth of the step)
+_STEP = 1e-2
 _EPS = np.finfo(float).eps
 
 
@@ -255,7 +257,7 @@ def curvature(model, q, q_t, constraint_jacobian):
         return constraint_jacobian() @ q_t
 
     step = _STEP * model.info.length / size
-    value = columns(jacobian_times_velocity, np.zeros(1), [0], [step], CENTRAL_4)[:, 0]
+    value = columns(jacobian_times_velocity, np.zeros(1), [0], [step], CENTRAL_6)[:, 0]
     model.set_coordinates(q)
     return value
 

@@ -175,6 +175,8 @@ class NodeCharts:
         self.steps = np.full(self.size, STEP * self.length)
         for node in self.rigid:
             self.steps[node.chart_rotation] = STEP
+        #: the fastest rotation [rad/s] (at least 1): the scale of the velocities' steps
+        self.speed = max([1.0] + [float(np.linalg.norm(node.omega0)) for node in self.rigid])
 
     @property
     def frames(self):

@@ -230,14 +230,22 @@ class ModelInfo:
         return tuple(ltg[3:6] for node_type, ltg in zip(self.node_types, self.node_coordinates) if node_type in LIE_GROUP_NODE_TYPES)
 
     @cached_property
+    def rotation_coordinates(self):
+        """(node type, global indices of its rotation coordinates) of every 3-D rigid-body node."""
+        return tuple(
+            (node_type, ltg[3 : 3 + ROTATION_NODE_TYPES[node_type]])
+            for node_type, ltg in zip(self.node_types, self.node_coordinates)
+            if node_type in ROTATION_NODE_TYPES
+        )
+
+    @cached_property
     def parameter_rotations(self):
         """A mask of the global rotation coordinates of the Euler-parameter and Rxyz nodes: rotation parameters whose
         velocity coordinates are their rates (Exudyn's analytic connector Jacobians on them leave out how the marker
         velocities change with them)."""
         mask = np.zeros(self.n, dtype=bool)
-        for node_type, ltg in zip(self.node_types, self.node_coordinates):
-            if node_type in ROTATION_NODE_TYPES and node_type not in LIE_GROUP_NODE_TYPES:
-                mask[ltg[3 : 3 + ROTATION_NODE_TYPES[node_type]]] = True
+        for node_type, rotation in self.rotation_coordinates:
+            mask[rotation] = node_type not in LIE_GROUP_NODE_TYPES
         return mask
 
     def position_rate(self, coordinates, velocities):

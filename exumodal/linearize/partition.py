@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg
 
 from ..errors import InputTypeError, ModelError, ParameterError
-from .differences import CENTRAL_4, columns
+from .differences import columns_with_error
 from .evaluation import curvature
 from .increments import STEP
 from .system import CoordinateLabel
@@ -54,8 +54,9 @@ class Reduced(NamedTuple):
 
 
 def _derivative(function, size, steps):
-    """Columns d function / d e_j at 0 (j < size) by the fourth-order central difference with the given steps."""
-    return columns(function, np.zeros(size), range(size), steps, CENTRAL_4)
+    """Columns d function / d e_j at 0 (j < size) by the fourth-order central difference with the given steps, and
+    their error estimates (:func:`.differences.columns_with_error`)."""
+    return columns_with_error(function, np.zeros(size), range(size), steps)
 
 
 def independent_indices(charts, independent, model_labels):
@@ -189,7 +190,8 @@ def reduced_matrices(partition, operating_point, matrices, errors):
         Error estimates (2-norms) of D and K_total.
 
     The returned errors (of D_y and K_y) add those of D and K, carried through
-    the maps, and :data:`_MAP_ACCURACY` of the terms from the maps' numerical derivatives.
+    the maps, the maps' differences' own (measured at two steps), and
+    :data:`_MAP_ACCURACY` of the terms from them.
     """
     y_t0, y_tt0 = operating_point
     M, D, K, residual = matrices
@@ -199,7 +201,9 @@ def reduced_matrices(partition, operating_point, matrices, errors):
     q0, T = reference.q, reference.tangent
     charts = partition.charts
     position_steps = charts.steps[partition.independent]
-    velocity_steps = np.full(n_y, STEP * max(1.0, np.abs(y_t0).max(initial=0.0)))
+    # q'' is linear and quadratic in the velocities (Coriolis, centripetal, the constraints' curvature), which the
+    # stencil differentiates exactly at any step: steps on the scale of the motion keep round-off (of q'' ~ Omega^2) small
+    velocity_steps = np.full(n_y, STEP * max(1.0, np.abs(y_t0).max(initial=0.0), charts.speed))
 
     def along_positions(dy):
         motion = partition.motion(dy, y_t0, y_tt0)
@@ -209,9 +213,9 @@ def reduced_matrices(partition, operating_point, matrices, errors):
         return partition.motion(zero, y_t0 + dv, y_tt0).q_tt
 
     n = len(q0)
-    by_position = _derivative(along_positions, n_y, position_steps)
+    by_position, position_errors = _derivative(along_positions, n_y, position_steps)
     dq, dq_t, dq_tt, d_force = np.split(by_position, [n, 2 * n, 3 * n])
-    dq_tt_by_velocity = _derivative(along_velocities, n_y, velocity_steps)
+    dq_tt_by_velocity, velocity_errors = _derivative(along_velocities, n_y, velocity_steps)
     partition.model.set_coordinates(q0)
     inertial = T.T @ M @ dq_tt_by_velocity
     geometric = d_force + T.T @ (D @ dq_t + M @ dq_tt)  # the maps' curvature: zero for linear maps at rest
@@ -219,6 +223,9 @@ def reduced_matrices(partition, operating_point, matrices, errors):
     D_y = T.T @ D @ T + inertial
     K_y = T.T @ K @ dq + geometric
     size = np.linalg.norm(T) * max(np.linalg.norm(T), np.linalg.norm(dq))
-    error_D = size * errors[0] + _MAP_ACCURACY * np.linalg.norm(inertial)
-    error_K = size * errors[1] + _MAP_ACCURACY * np.linalg.norm(geometric)
+    # what the maps' differences leave, carried into D_y and K_y as each term carries them
+    e_q, e_q_t, e_q_tt, e_force = (np.linalg.norm(part) for part in np.split(position_errors, [n, 2 * n, 3 * n]))
+    transposed = [np.linalg.norm(T.T @ A) for A in (K, D, M)]
+    error_D = size * errors[0] + transposed[2] * np.linalg.norm(velocity_errors) + _MAP_ACCURACY * np.linalg.norm(inertial)
+    error_K = size * errors[1] + transposed[0] * e_q + transposed[1] * e_q_t + transposed[2] * e_q_tt + e_force + _MAP_ACCURACY * np.linalg.norm(geometric)
     return Reduced(M_y, D_y, K_y, dq, (error_D, error_K))
