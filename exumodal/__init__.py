@@ -6,6 +6,7 @@ from .eigen import modal_analysis, solve_modes
 from .errors import (
     AccuracyWarning,
     ClosedLoopWarning,
+    DroppedVelocitiesWarning,
     ExumodalError,
     InputTypeError,
     ModelError,
@@ -32,6 +33,7 @@ __all__ = [
     "Actuator",
     "Boundary",
     "ClosedLoopWarning",
+    "DroppedVelocitiesWarning",
     "CoordinateLabel",
     "ExumodalError",
     "InputTypeError",

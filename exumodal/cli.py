@@ -248,7 +248,7 @@ def _modes(arguments, out):
     if arguments.rrd is not None:
         _check_rrd_target(arguments.rrd, arguments.force)
     _, mbs = _build_script(arguments)
-    result = modal_analysis(mbs, n_modes, include_controllers=not arguments.classical, at=arguments.at)
+    result = modal_analysis(mbs, n_modes, include_controllers=not arguments.classical, at=arguments.at, rotation_frame=arguments.rotation_frame)
     if arguments.rrd is not None:
         log_modes(result, mbs, arguments.rrd)
     if arguments.json:
@@ -285,6 +285,7 @@ def _verify(arguments, out):
         at=arguments.at,
         t_start=t_start,
         channels=arguments.channel or None,
+        rotation_frame=arguments.rotation_frame,
         spectral_radius=spectral_radius,
     )
     tolerances = f"f_d within {FREQUENCY_TOLERANCE:g} (relative), zeta within {DAMPING_TOLERANCE:g}"
@@ -453,6 +454,7 @@ def _sweep(arguments, out):
             parameters,
             n_modes=n_modes,
             at=arguments.at,
+            linearize_options=None if arguments.rotation_frame is None else dict(rotation_frame=arguments.rotation_frame),
             executor=executor,
             boundary_tolerance=tolerance,
             progress=False if arguments.quiet else None,
@@ -502,9 +504,15 @@ def _parser():
         command.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help=param_help)
         command.add_argument(
             "--at",
-            choices=["initial", "static"],
+            choices=["initial", "static", "steady"],
             default=at,
-            help=f"operating point of the linearization: the initial state or the static equilibrium (default {at})",
+            help="operating point of the linearization: the initial state, the static equilibrium, or the steady state "
+            "with the spinning bodies' spin held (default " + ("steady where a body spins, else static" if at is None else at) + ")",
+        )
+        command.add_argument(
+            "--rotation-frame",
+            choices=["spatial", "body"],
+            help="the frame of a 3-D rigid body's increments (default: spatial for a body spinning about an axis of symmetry, else body)",
         )
         return command
 
@@ -516,7 +524,7 @@ def _parser():
     modes.set_defaults(run=_modes)
 
     # the transient oscillates about the static equilibrium under the model's loads
-    check = script_command("verify", "compare the modal table of a model script with its transient", [rrd_safety], at="static")
+    check = script_command("verify", "compare the modal table of a model script with its transient", [rrd_safety], at=None)
     check.add_argument("--t-end", type=float, default=10.0, metavar="T", help="duration of the transient [s] (default 10)")
     check.add_argument("--step", type=float, default=5e-4, metavar="H", help="time step [s] (default 5e-4)")
     check.add_argument("--t-start", type=float, metavar="T", help="identify from this time on [s], after the loads have stopped changing (default: from the first motion)")

@@ -43,6 +43,10 @@ class NonEquilibriumWarning(UserWarning):
     """A linearization about a state that is not an equilibrium: its frozen modes depend on the coordinates."""
 
 
+class DroppedVelocitiesWarning(UserWarning):
+    """An operating point at rest was asked for a model whose state moves: its velocities are left out."""
+
+
 class ClosedLoopWarning(UserWarning):
     """Part of a controller's feedback is not in the linearization (a load user function Exudyn cannot see into)."""
 

@@ -8,7 +8,7 @@ import scipy.optimize
 from .eigen import solve_modes
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
-from .linearize import coordinate_labels, coordinate_names, linearize
+from .linearize import coordinate_labels, coordinate_names, linearize, spins
 from .results import damping_ratio
 from .transient import TimeHistory, simulate
 
@@ -249,7 +249,7 @@ def _missing_reason(value, window, excitation):
     return None
 
 
-def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at="static", t_start=None, channels=None, **simulate_kwargs):
+def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at=None, t_start=None, channels=None, rotation_frame=None, **simulate_kwargs):
     """Run a modal analysis and a transient of the same model and compare their modes.
 
     The transient starts from the model's initial state under its loads; it
@@ -267,12 +267,18 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
         Rerun output of the transient; see :func:`exumodal.simulate`.
     at : str or tuple, optional
         Operating point of the linearization; see :func:`exumodal.linearize`.
+        Default: ``"steady"`` where a 3-D rigid body spins in the initial
+        state (a rotor: its spin held, :func:`exumodal.linearize`), else
+        ``"static"``. The rotation coordinates of a spinning body change with
+        the spin: give ``channels`` of translations to identify its whirl.
     t_start : float, optional
         Start of the window used for identification [s]; default the start.
     channels : sequence of CoordinateLabel or str, optional
         The coordinates whose velocities are identified; default all. Leave
         out coordinates dominated by modes the step does not resolve (e.g. a
         beam's axial coordinates).
+    rotation_frame : str, optional
+        The frame of 3-D rigid bodies' increments; see :func:`exumodal.linearize`.
     **simulate_kwargs
         Passed to :func:`exumodal.simulate` (``spectral_radius``, ``settings``).
 
@@ -285,7 +291,9 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
     ModelError
         If the transient does not move.
     """
-    lin = linearize(mbs, at=at, sparse=False)  # every mode is predicted: a dense problem
+    if at is None:
+        at = "steady" if spins(mbs) else "static"
+    lin = linearize(mbs, at=at, sparse=False, rotation_frame=rotation_frame)  # every mode is predicted: a dense problem
     modal = solve_modes(lin)
     if channels is not None:  # before the run: a wrong name is told at once
         column = TimeHistory.columns_of(coordinate_labels(mbs), coordinate_names(mbs))

@@ -403,3 +403,71 @@ def test_a_sleeping_top_is_stable_above_its_critical_spin(mbs, node_type, frame,
         assert not result.is_stable
         assert "unstable" in result.kinds
         assert_allclose(max(moving.real), max(expected.real), rtol=1e-8)
+
+
+# --- at rest, steady, or as given -------------------------------------------------------------------------------
+
+
+def _rotor_under_gravity(mbs, node_type=NODE_TYPES["euler-parameters"], spin=300.0):
+    node, mass, transverse, polar = spinning_rotor(mbs, node_type=node_type, axis=0, spin=spin, damping=ROTOR_DAMPING, turn=TURNS["skew"])
+    marker = mbs.AddMarker(exu.itemInterface.MarkerBodyMass(bodyNumber=0))
+    mbs.AddLoad(exu.itemInterface.LoadMassProportional(markerNumber=marker, loadVector=[0.0, -GRAVITY, 0.0]))
+    mbs.Assemble()
+    return node, mass, transverse, polar
+
+
+def test_at_static_on_a_spinning_rotor_names_the_velocities_it_drops(mbs):
+    """A spinning rotor linearized at='static' is linearized at rest: said, with the largest velocity left out."""
+    node, *_ = _rotor_under_gravity(mbs)
+    velocities = np.array(mbs.GetNode(node)["initialVelocities"])
+    largest = int(np.argmax(np.abs(velocities)))
+    with pytest.warns(exumodal.DroppedVelocitiesWarning, match=rf"left out \(the largest: {velocities[largest]:.6g} of node{node}/q{largest} .*at='steady' keeps the spin"):
+        lin = exumodal.linearize(mbs, at="static")
+    assert not np.any(lin.operating_point.velocities)
+    with pytest.warns(exumodal.DroppedVelocitiesWarning):
+        exumodal.find_operating_point(mbs, at="static")
+
+
+@ALL_NODES
+def test_the_steady_state_of_a_rotor_under_gravity_is_its_sag_at_speed(mbs, node_type):
+    """at='steady': the spin held, the rotor sagged by m g / (2 k) along gravity (isotropic linear bearings), every
+    other velocity zero, and its modes those of the inertial model (the bearings are linear: the sag changes nothing)."""
+    spin = 300.0
+    node, mass, transverse, polar = _rotor_under_gravity(mbs, node_type, spin)
+    initial = np.array(mbs.GetNode(node)["initialVelocities"])
+    with pytest.warns(exumodal.NonEquilibriumWarning):  # the rotation coordinates still change
+        result = exumodal.modal_analysis(mbs, at="steady")
+    point = result.operating_point
+    assert point.origin == "steady"
+    ltg = np.array(mbs.systemData.GetNodeLTGODE2(node))
+    assert_allclose(point.coordinates[ltg[:3]], [0.0, -mass * GRAVITY / (2 * ROTOR["k"]), 0.0], rtol=1e-9, atol=1e-18)
+    assert_allclose(point.velocities[ltg[:3]], 0.0, atol=0)
+    # the spin is held: the body's angular velocity is the initial one (its rates at the sagged, unturned rotation)
+    assert_allclose(point.velocities[ltg[3:]], initial[3:], rtol=1e-9, atol=1e-9 * spin)
+    M, D, K = rotor_model(mass, transverse, polar, bearings=(ROTOR["k"], ROTOR["k"], ROTOR_DAMPING, ROTOR_DAMPING), spin=spin)
+    moving, _ = _elastic(result)
+    expected = _ordered(np.concatenate([upper_eigenvalues(M, D, K), np.roots([mass, 2 * ROTOR_DAMPING, 2 * ROTOR["k_axial"]])[:1]]))
+    assert_allclose(moving, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+
+
+def test_at_steady_needs_a_spinning_body(mbs):
+    mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=1.0, inertiaTensor=np.eye(3), com=np.zeros(3)), referencePosition=[0.0, 0.0, 0.0], show=False)
+    with pytest.raises(exumodal.ModelError, match="no body spins in this model: use at='static'"):
+        exumodal.linearize(mbs, at="steady")
+
+
+def test_verify_linearizes_a_spinning_rotor_at_its_steady_state(mbs):
+    """verify's default operating point of a spinning model is the steady state; the rotor with its one-axis PD
+    bearing, released with a small lateral velocity, shows its two translational whirl modes in the centre's
+    displacement (the tilt modes and the axial one, not excited, are reported as such), to 1e-5."""
+    node, _, _ = _anisotropic_rotor(mbs, NODE_TYPES["euler-parameters"], 300.0)
+    velocities = np.array(mbs.GetNode(node)["initialVelocities"])
+    velocities[1:3] = [1e-3, -2e-3]
+    mbs.SetNodeParameter(node, "initialVelocities", list(velocities))
+    mbs.Assemble()
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        run = exumodal.verify(mbs, 0.1, 1e-5, channels=[f"node{node}/q1", f"node{node}/q2"])
+    assert run.modal.operating_point.origin == "steady"
+    verdicts = [comparison.verdict for comparison in run.comparisons]
+    assert verdicts.count("agrees") == 2, run.table()
+    assert all(v == "agrees" or v.startswith("MISSING: not excited") for v in verdicts), run.table()

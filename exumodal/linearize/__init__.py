@@ -26,14 +26,16 @@ differences, :mod:`.rotations` the rotation parameters' formulas.
 
 import warnings
 
-from ..errors import ClosedLoopWarning, ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
+import numpy as np
+
+from ..errors import ClosedLoopWarning, DroppedVelocitiesWarning, ModelError, NonEquilibriumWarning, ParameterError, SaturationWarning
 from .charts import ModelCoordinates, coordinate_chart
 from .dense import DenseBackend
 from .evaluation import consistent_initial_state as _consistent_initial_state
 from .evaluation import evaluate, first_order_rates, massless_coordinates
 from .increments import ROTATION_FRAMES
 from .model import ExudynModel, coordinate_labels, coordinate_names, global_index
-from .operating_point import EQUILIBRIUM_TOLERANCE, consistent, equilibrium_residuals, is_equilibrium, locate
+from .operating_point import EQUILIBRIUM_TOLERANCE, consistent, equilibrium_residuals, is_equilibrium, locate, spinning_velocities
 from .sparse import SparseBackend
 from .system import CoordinateLabel, LinearizedSystem, OperatingPoint
 
@@ -66,6 +68,7 @@ __all__ = [
     "initial_first_order_rates",
     "linearize",
     "massless_coordinates",
+    "spins",
 ]
 
 
@@ -114,9 +117,15 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         The operating point: ``"initial"`` (default) the system's initial
         state; ``"static"`` the static equilibrium under the model's loads
         (Exudyn's static solver; its time is the end of the solver's load
-        steps, 1 s by default); an :class:`OperatingPoint` (e.g. from
-        :func:`find_operating_point`); or ``(coordinates, velocities)`` /
-        ``(coordinates, velocities, time)`` in Exudyn's global ODE2 order.
+        steps, 1 s by default; the initial velocities are left out, with a
+        DroppedVelocitiesWarning where there are any); ``"steady"`` the
+        steady state of the spinning 3-D rigid bodies: their spin held (in
+        ``rotation_frame``'s increments), every other velocity zero, the
+        forces balanced (a rotor's static sag at speed; see
+        :func:`.operating_point.steady_state`); an :class:`OperatingPoint`
+        (e.g. from :func:`find_operating_point`); or ``(coordinates,
+        velocities)`` / ``(coordinates, velocities, time)`` in Exudyn's
+        global ODE2 order.
     independent : sequence, optional
         Write the equations in these independent coordinates (coordinate
         partitioning): global ODE2 indices, :class:`CoordinateLabel` or their
@@ -183,6 +192,9 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
 
     Warns
     -----
+    DroppedVelocitiesWarning
+        If ``at="static"`` on a model whose initial velocities are not zero
+        (a spinning rotor linearized at rest); the message names the largest.
     NonEquilibriumWarning
         If the operating point is not an equilibrium; the message gives the
         residual and the coordinates the frozen modes are written in.
@@ -253,7 +265,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     if rotation_frame not in ROTATION_FRAMES:
         raise ParameterError(f"linearize: rotation_frame must be one of {ROTATION_FRAMES}, got {rotation_frame!r}")
     backend = _backend(model, sparse, independent)
-    point, evaluation = locate(model, at, backend, static_settings)
+    point, evaluation = locate(model, at, backend, static_settings, rotation_frame)
+    _warn_dropped_velocities(model, at, "linearize")
     consistent(model, point)
     # the static search's last evaluation is this one, but for its controllers (always in) and its check of the
     # load user functions (left out there)
@@ -282,6 +295,25 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         lin = lin.without_coordinates(lin.controller_states)  # with the controllers' matrices taken out, nothing else touches them
     _warn(model, point, evaluation, residuals, equations.written_in)
     return lin
+
+
+def _warn_dropped_velocities(model, at, owner):
+    """Warn (in the caller's caller's line) where ``at="static"`` leaves out the initial velocities of the model."""
+    if not (isinstance(at, str) and at == "static"):
+        return
+    velocities = model.initial_state()[1]
+    if not velocities.any():
+        return
+    largest = int(np.argmax(np.abs(velocities)))
+    label, name = str(model.info.labels[largest]), coordinate_names(model.mbs)[largest]
+    spinning = spinning_velocities(model, velocities).any()
+    warnings.warn(
+        f"{owner}: at='static' linearizes at rest: the model's initial velocities are left out (the largest: "
+        f"{velocities[largest]:.6g} of {label}{'' if name == label else f' ({name})'})"
+        + ("; at='steady' keeps the spin of the spinning bodies" if spinning else ""),
+        DroppedVelocitiesWarning,
+        stacklevel=4,
+    )
 
 
 def _warn(model, point, evaluation, residuals, written_in):
@@ -340,7 +372,15 @@ def find_operating_point(mbs, at="static", *, static_settings=None, sparse=None)
         If the system cannot be assembled or has no static equilibrium.
     """
     model = ExudynModel(mbs, owner="find_operating_point")
-    return locate(model, at, _backend(model, sparse, None), static_settings).point
+    located = locate(model, at, _backend(model, sparse, None), static_settings)
+    _warn_dropped_velocities(model, at, "find_operating_point")
+    return located.point
+
+
+def spins(mbs):
+    """True if a 3-D rigid body of the system turns in its initial state (its rotation coordinates have velocities)."""
+    model = ExudynModel(mbs, owner="spins")
+    return bool(spinning_velocities(model, model.initial_state()[1]).any())
 
 
 def consistent_initial_state(mbs):

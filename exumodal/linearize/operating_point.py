@@ -4,17 +4,22 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 import scipy.sparse
 import scipy.sparse.linalg
 
 from ..checks import real_number
 from ..errors import InputTypeError, ModelError, ParameterError
 from .evaluation import evaluate, matrix_norm
+from .increments import NodeCharts
+from .partition import Partition
 from .system import OperatingPoint, frozen_array
 
 # relative size (of the force scale ||K|| L) of unbalanced forces and velocity terms that count as balanced
 EQUILIBRIUM_TOLERANCE = 1e-10
-_AT = "at must be 'initial', 'static', an OperatingPoint or (coordinates, velocities[, time])"
+_AT = "at must be 'initial', 'static', 'steady', an OperatingPoint or (coordinates, velocities[, time])"
+# the steady state's residual (the chart's forces) that counts as balanced, relative to the forces that make it up
+_STEADY_TOLERANCE = 1e-9
 
 
 #: constraint residuals (position level) that count as satisfied, relative to the model's length scale: a transient's
@@ -29,21 +34,25 @@ class Located(NamedTuple):
     evaluation: object = None
 
 
-def locate(model, at, backend, static_settings=None):
+def locate(model, at, backend, static_settings=None, rotation_frame=None):
     """The operating point ``at`` of the model (see :func:`exumodal.linearize`), as :class:`Located`.
 
     ``"initial"``: the system's initial state at time 0; ``"static"``: the
     static equilibrium (:func:`static_equilibrium`, whose last evaluation comes
-    along); an :class:`OperatingPoint`; or ``(coordinates, velocities[, time])``
-    in Exudyn's global order, the first-order (ODE1) coordinates after the ODE2
+    along); ``"steady"``: the equilibrium with the spin of the spinning bodies
+    held (:func:`steady_state`, its increments in ``rotation_frame``); an
+    :class:`OperatingPoint`; or ``(coordinates, velocities[, time])`` in
+    Exudyn's global order, the first-order (ODE1) coordinates after the ODE2
     ones in ``coordinates`` (else the initial ones).
     """
-    if isinstance(at, str) and at == "static":
+    if isinstance(at, str) and at in ("static", "steady"):
         if model.info.n_first_order:
             raise ModelError(
-                f"{model.owner}: at='static' needs Exudyn's static solver, which does not solve first-order (ODE1) "
-                "coordinates: give the equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
+                f"{model.owner}: at={at!r} solves for the ODE2 coordinates only, not for first-order (ODE1) ones: give the "
+                "equilibrium as at=(coordinates, velocities[, time]), the ODE1 coordinates after the ODE2 ones"
             )
+        if at == "steady":
+            return Located(steady_state(model, rotation_frame))
         return static_equilibrium(model, backend, static_settings)
     return Located(_given_point(model, at))
 
@@ -130,6 +139,52 @@ def static_equilibrium(model, backend, settings=None):
         f"force scale ||K|| L (an equilibrium has < {EQUILIBRIUM_TOLERANCE:g}); pass static_settings= with tighter "
         "staticSolver.newton tolerances"
     )
+
+
+def spinning_velocities(model, velocities):
+    """The velocities with only the 3-D rigid bodies' rotation rates kept (every other one zero)."""
+    kept = np.zeros_like(velocities)
+    for _, rotation in model.info.rotation_coordinates:
+        kept[rotation] = velocities[rotation]
+    return kept
+
+
+def steady_state(model, rotation_frame=None):
+    """The steady state of the spinning bodies: the forces balanced with their spin held, every other velocity zero.
+
+    In the rotation increments of :mod:`.increments` (``rotation_frame``) a steady spin is a state at rest:
+    the displacements y (translations and tilts, the dependent ones from the constraints) solve
+    T(y)^T (M(q) q'' - f(q, q')) = 0 with q, q', q'' those of y at zero rates, by scipy's Levenberg-Marquardt
+    (``scipy.optimize.root(method="lm")``; a free spin or translation is a zero direction it leaves alone).
+    A rotor on bearings under gravity sags there, as at rest; its time is 0.
+    """
+    coordinates, velocities, first_order = model.initial_state()
+    spin = spinning_velocities(model, velocities)
+    if not spin.any():
+        raise ModelError(f"{model.owner}: at='steady' holds the spin of spinning 3-D rigid bodies, and no body spins in this model: use at='static'")
+    start = OperatingPoint(coordinates, spin, 0.0, first_order, origin="steady")
+    charts = NodeCharts(model.info, start, rotation_frame, model.rigid_body_inertias)
+    with model.session(start):
+        partition = Partition(model, charts)
+        rest = np.zeros(partition.size)
+
+        def residual(y):
+            motion = partition.motion(y, rest, rest)
+            model.set_state(motion.q, motion.q_t, start.time)
+            return motion.tangent.T @ (model.mass_matrix() @ motion.q_tt - model.forces())
+
+        initial = np.linalg.norm(residual(rest))
+        solution = scipy.optimize.root(residual, rest, method="lm", options=dict(xtol=1e-15, ftol=1e-15))
+        unbalanced = np.linalg.norm(residual(solution.x))
+        motion = partition.motion(solution.x, rest, rest)
+        # against the forces that act: the unbalanced load at the start and the centripetal forces of the spin
+        scale = max(initial, np.linalg.norm(model.mass_matrix()) * charts.speed**2 * model.info.length)
+    if unbalanced > _STEADY_TOLERANCE * scale:
+        raise ModelError(
+            f"{model.owner}: no steady state found near the initial state (the forces left unbalanced are {unbalanced / scale:.1e} "
+            f"of those acting; {solution.message.strip()}): the spin may be unstable there, or no steady state exists"
+        )
+    return OperatingPoint(motion.q, motion.q_t, start.time, first_order, origin="steady")
 
 
 def _free_part(G, vector):

@@ -66,7 +66,7 @@ def _labels(owner, name, labels, count, default):
 
 
 #: how an operating point was found
-ORIGINS = ("initial", "static", "given")
+ORIGINS = ("initial", "static", "steady", "given")
 
 
 @dataclass(frozen=True)
@@ -86,8 +86,9 @@ class OperatingPoint:
         default none.
     origin : str, optional
         How it was found: ``"initial"`` (the system's initial state),
-        ``"static"`` (the static equilibrium under the model's loads) or
-        ``"given"`` (default).
+        ``"static"`` (the static equilibrium under the model's loads),
+        ``"steady"`` (the equilibrium of the forces with the spinning bodies'
+        spin held) or ``"given"`` (default).
     """
 
     coordinates: np.ndarray
