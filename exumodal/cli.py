@@ -193,13 +193,15 @@ def modes_json(result):
     -------
     dict
         ``labels`` (one per row of the shapes, e.g. ``"node1/q0"``),
-        ``operating_point`` (``at``: how it was found, ``"initial"`` or
-        ``"static"``; ``time`` [s]; ``coordinates``, ``velocities``: the Exudyn
+        ``operating_point`` (``at``: how it was found, ``"initial"``,
+        ``"static"`` or ``"steady"``; ``time`` [s]; ``coordinates``, ``velocities``: the Exudyn
         state in its global ODE2 order, ``first_order``: its ODE1 coordinates;
         ``is_equilibrium``), ``modes`` (per mode: ``kind``,
         ``eigenvalue`` [re, im] [1/s], ``f_n_hz``, ``f_d_hz``, ``zeta``,
         ``backward_error``, ``condition_number``, ``error_bound`` [1/s]
-        (null where infinite), ``shape``: [re, im] per coordinate), ``band``
+        (null where infinite), ``log_decrement`` (null where infinite: a
+        real eigenvalue), ``whirl`` (``"forward"``, ``"backward"`` or ``""``),
+        ``shape``: [re, im] per coordinate), ``band``
         (a sparse solve's disk where every eigenvalue was found: ``center``
         [re, im] and ``radius`` [1/s], ``count``, ``check``; null for the dense
         solver, which finds them all) and ``is_stable``.
@@ -214,9 +216,11 @@ def modes_json(result):
             backward_error=error,
             condition_number=condition if math.isfinite(condition) else None,
             error_bound=bound if math.isfinite(bound) else None,
+            log_decrement=decrement if math.isfinite(decrement) else None,
+            whirl=whirl,
             shape=[[entry.real, entry.imag] for entry in shape],
         )
-        for kind, value, f_n, f_d, zeta, error, condition, bound, shape in zip(
+        for kind, value, f_n, f_d, zeta, error, condition, bound, decrement, whirl, shape in zip(
             result.kinds,
             result.eigenvalues.tolist(),
             result.natural_frequencies_hz.tolist(),
@@ -225,6 +229,8 @@ def modes_json(result):
             result.backward_errors.tolist(),
             result.condition_numbers.tolist(),
             result.error_bounds.tolist(),
+            result.log_decrements.tolist(),
+            result.whirl,
             result.shapes.T.tolist(),
         )
     ]

@@ -92,14 +92,23 @@ class SweepResult(Frequencies):
     failures: tuple
     boundary_tolerance: float | None
 
+    def _tracked(self, attribute):
+        """(points x tracked modes) of a per-mode attribute of the points' results, None where missing."""
+        values = np.full(self.order.shape, None, dtype=object)
+        for i, (result, row) in enumerate(zip(self.results, self.order)):
+            if result is not None:
+                values[i, row >= 0] = [getattr(result, attribute)[k] for k in row[row >= 0]]
+        return values
+
     @property
     def kinds(self):
         """(points x tracked modes) of each mode's kind (``'oscillatory'``, ...), None where missing."""
-        kinds = np.full(self.order.shape, None, dtype=object)
-        for i, (result, row) in enumerate(zip(self.results, self.order)):
-            if result is not None:
-                kinds[i, row >= 0] = [result.kinds[k] for k in row[row >= 0]]
-        return kinds
+        return self._tracked("kinds")
+
+    @property
+    def whirl(self):
+        """(points x tracked modes) of each mode's whirl (``'forward'``, ``'backward'``, ``''``), None where missing."""
+        return self._tracked("whirl")
 
     @property
     def max_real_parts(self):

@@ -23,7 +23,7 @@ def load_example(name):
 
 def test_every_example_has_a_test():
     # flexible_arm and radar are tested in test_flexible_arm.py and test_radar.py, the sweeps in test_sweep_examples.py
-    sweeps = {"one_dof_root_locus", "flexible_arm_sweep", "radar_pass_sweep"}
+    sweeps = {"one_dof_root_locus", "flexible_arm_sweep", "radar_pass_sweep", "rotor_campbell"}
     assert {path.stem for path in EXAMPLES.glob("*.py")} == {"active_mass", "two_mass_noncollocated", "flexible_arm", "radar", "radar_pid_tuning", *sweeps}
 
 

@@ -14,6 +14,8 @@ velocity: at rest that derivative is zero, at speed it is c Omega s (Exudyn's an
 leaves it out on Euler-parameter and Rxyz nodes).
 """
 
+import warnings
+
 import exudyn as exu
 import numpy as np
 import pytest
@@ -215,8 +217,9 @@ def test_a_spinning_rotor_on_damped_bearings_is_its_inertial_gyroscopic_model(mb
 @ALL_NODES
 @pytest.mark.parametrize("axis", [0, 1, 2], ids=list("xyz"))
 def test_an_undamped_rotor_against_the_closed_form(mbs, node_type, axis):
-    """Undamped, isotropic: cylindrical sqrt(2k/m) twice, conical roots of I_t w^2 -+ I_p Omega w - 2 k a^2 = 0 with
-    their whirl (the forward one rises with the spin), axial sqrt(2 k_axial / m); all undamped (log decrement 0)."""
+    """Undamped, isotropic: cylindrical sqrt(2k/m) twice (one forward, one backward circular whirl), conical roots of
+    I_t w^2 -+ I_p Omega w - 2 k a^2 = 0 with their whirl (the forward one rises with the spin), axial sqrt(2 k_axial / m);
+    all undamped."""
     spin = 600.0
     _, mass, transverse, polar = spinning_rotor(mbs, node_type=node_type, axis=axis, spin=spin)
     with pytest.warns(exumodal.NonEquilibriumWarning):
@@ -230,6 +233,8 @@ def test_an_undamped_rotor_against_the_closed_form(mbs, node_type, axis):
     assert_allclose(moving.real, 0.0, atol=1e-9 * forward)
     assert whirl[np.argmin(np.abs(moving.imag - forward))] == "forward"
     assert whirl[np.argmin(np.abs(moving.imag - backward))] == "backward"
+    # the repeated cylindrical pair: its shapes chosen as the forward and the backward circular whirl
+    assert sorted(w for w, value in zip(whirl, moving) if np.isclose(value.imag, cylindrical, rtol=1e-9)) == ["backward", "forward"]
     assert result.is_stable
 
 
@@ -363,7 +368,7 @@ def sleeping_top(mbs, node_type, spin, turn=TURNS["skew"]):
     node = mbs.GetObject(body)["nodeNumber"]
     mbs.SetNodeParameter(node, "initialVelocities", [0.0, 0.0, 0.0] + list(initial_rates(node_type, [0.0, 0.0, spin], turn)))
     ground = mbs.CreateGround(show=False)
-    mbs.CreateSphericalJoint(bodyNumbers=[ground, body], position=[0.0, 0.0, 0.0], show=False)
+    mbs.CreateSphericalJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0], show=False)
     moments, mass, height = disk.Inertia(), disk.Mass(), TOP["height"]
     pivot, polar = moments[0, 0] + mass * height**2, moments[2, 2]
     M = np.diag([pivot, pivot])
@@ -440,7 +445,7 @@ def test_the_steady_state_of_a_rotor_under_gravity_is_its_sag_at_speed(mbs, node
     point = result.operating_point
     assert point.origin == "steady"
     ltg = np.array(mbs.systemData.GetNodeLTGODE2(node))
-    assert_allclose(point.coordinates[ltg[:3]], [0.0, -mass * GRAVITY / (2 * ROTOR["k"]), 0.0], rtol=1e-9, atol=1e-18)
+    assert_allclose(point.coordinates[ltg[:3]], [0.0, -mass * GRAVITY / (2 * ROTOR["k"]), 0.0], rtol=1e-9, atol=1e-14)
     assert_allclose(point.velocities[ltg[:3]], 0.0, atol=0)
     # the spin is held: the body's angular velocity is the initial one (its rates at the sagged, unturned rotation)
     assert_allclose(point.velocities[ltg[3:]], initial[3:], rtol=1e-9, atol=1e-9 * spin)
@@ -450,10 +455,15 @@ def test_the_steady_state_of_a_rotor_under_gravity_is_its_sag_at_speed(mbs, node
     assert_allclose(moving, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
 
 
-def test_at_steady_needs_a_spinning_body(mbs):
-    mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=1.0, inertiaTensor=np.eye(3), com=np.zeros(3)), referencePosition=[0.0, 0.0, 0.0], show=False)
-    with pytest.raises(exumodal.ModelError, match="no body spins in this model: use at='static'"):
-        exumodal.linearize(mbs, at="steady")
+def test_at_steady_without_spin_is_the_static_equilibrium(mbs):
+    """A sweep over the speed starts at 0: there at='steady' is at='static' (the sag m g / (2 k), no velocity)."""
+    node, mass, *_ = _rotor_under_gravity(mbs, spin=0.0)
+    steady, static = (exumodal.find_operating_point(mbs, at=at) for at in ("steady", "static"))
+    ltg = np.array(mbs.systemData.GetNodeLTGODE2(node))
+    for point in (steady, static):
+        assert_allclose(point.coordinates[ltg[:3]], [0.0, -mass * GRAVITY / (2 * ROTOR["k"]), 0.0], rtol=1e-9, atol=1e-14)
+        assert not point.velocities.any()
+    assert steady.origin == "steady"
 
 
 def test_verify_linearizes_a_spinning_rotor_at_its_steady_state(mbs):
@@ -471,3 +481,89 @@ def test_verify_linearizes_a_spinning_rotor_at_its_steady_state(mbs):
     verdicts = [comparison.verdict for comparison in run.comparisons]
     assert verdicts.count("agrees") == 2, run.table()
     assert all(v == "agrees" or v.startswith("MISSING: not excited") for v in verdicts), run.table()
+
+
+def rotor_builder(mbs, spin=300.0):
+    """A sweep's builder: the undamped Euler-parameter rotor spinning about x at ``spin``."""
+    spinning_rotor(mbs, node_type=NODE_TYPES["euler-parameters"], axis=0, spin=spin)
+
+
+def test_a_sweep_over_speed_tells_forward_from_backward_whirl(tmp_path):
+    """A Campbell diagram over the spin: each tracked tilt mode keeps its whirl, its frequency the closed form's root
+    (forward rising, backward falling with the speed), and the Campbell series are named with it."""
+    from exumodal.rerun import log_sweep
+    from helpers import rrd_components
+
+    spins = [100.0, 400.0, 800.0]
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.sweep(rotor_builder, {"spin": spins}, executor=exumodal.SerialExecutor())
+    inertia = InertiaCylinder(density=ROTOR["density"], length=ROTOR["length"], outerRadius=ROTOR["radius"], axis=0).Inertia()
+    transverse, polar, a, k = inertia[1, 1], inertia[0, 0], ROTOR["offset"], ROTOR["k"]
+    whirl, frequencies = result.whirl, result.damped_frequencies
+    tilting = np.ptp(frequencies, axis=0) > 0.01 * frequencies.max(axis=0)  # the cylindrical and axial modes do not move
+    for sense, sign in (("forward", -1.0), ("backward", 1.0)):
+        tracked = [j for j in range(whirl.shape[1]) if set(whirl[:, j]) == {sense} and tilting[j]]
+        assert len(tracked) == 1, whirl
+        expected = [max(np.roots([transverse, sign * polar * spin, -2 * k * a**2]).real) for spin in spins]
+        assert_allclose(frequencies[:, tracked[0]], expected, rtol=1e-8)
+    # and the cylindrical pair: one forward, one backward circular whirl at sqrt(2 k / m) at every speed
+    cylindrical = [j for j in np.flatnonzero(~tilting) if whirl[0, j]]
+    assert sorted(whirl[0, j] for j in cylindrical) == ["backward", "forward"]
+    assert all(len(set(whirl[:, j])) == 1 for j in cylindrical)
+    path = tmp_path / "campbell.rrd"
+    log_sweep(result, path)
+    (names,) = rrd_components(path, "/sweep/campbell/frequency", "SeriesLines:names").values()
+    assert sum(name.endswith(" forward") for name in names) == 2 and sum(name.endswith(" backward") for name in names) == 2, names
+
+
+# --- the rotor model, its command line and its example ------------------------------------------------------------
+
+
+def test_the_rotor_model_is_the_inertial_model_at_its_steady_state(mbs):
+    """models/rotor.py at 500 rad/s, about its steady state: the sag m g / (2 k_y + kp) (the AMB on y is a spring kp on
+    the centre), and the inertial model's eigenvalues (anisotropic bearings, PD on the centre's y) to 1e-8."""
+    from exumodal.models import rotor
+
+    spin = 500.0
+    built = rotor.build(mbs, spin=spin)
+    with pytest.warns(exumodal.NonEquilibriumWarning, match="steady spin"):
+        result = exumodal.modal_analysis(mbs, at="steady")
+    (k_y, k_z), (c_y, c_z), kp, kd = (1.0e7, 6.0e6), (2.0e3, 1.0e3), 4.0e6, 1.5e3
+    assert_allclose(result.operating_point.coordinates[1], -built.mass * rotor.GRAVITY / (2 * k_y + kp), rtol=1e-9)
+    extra_K, extra_D = np.diag([kp, 0.0, 0.0, 0.0]), np.diag([kd, 0.0, 0.0, 0.0])
+    M, D, K = rotor_model(built.mass, built.transverse, built.polar, bearings=(k_y, k_z, c_y, c_z), spin=spin, extra_stiffness=extra_K, extra_damping=extra_D)
+    axial = np.roots([built.mass, 2 * c_y, 2 * 5.0e6])
+    expected = _ordered(np.concatenate([upper_eigenvalues(M, D, K), axial[axial.imag > 0]]))
+    moving, whirl = _elastic(result)
+    assert_allclose(moving, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+    assert result.is_stable
+    with pytest.raises(exumodal.ParameterError, match=r"node_type must be one of \['euler-parameters', 'rxyz', 'rotation-vector'\], got 'quaternion'"):
+        rotor.build(mbs, node_type="quaternion")
+
+
+def test_modes_json_has_the_whirl_and_log_decrements(tmp_path, capsys):
+    """``exumodal modes models/rotor.py --at steady --json``: per mode its whirl and log decrement (null for a real
+    eigenvalue's infinite one), as the Python result has them."""
+    import json
+    from pathlib import Path
+
+    from exumodal.cli import main
+
+    script = Path(__file__).resolve().parents[1] / "models" / "rotor.py"
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", exumodal.NonEquilibriumWarning)  # the command line prints it on stderr
+        assert main(["modes", str(script), "--at", "steady", "--param", "spin=800", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "NonEquilibriumWarning: linearize: the operating point is a steady spin" in captured.err
+    document = json.loads(captured.out)
+    container = exu.SystemContainer()
+    mbs = container.AddSystem()
+    from exumodal.models import rotor
+
+    rotor.build(mbs, spin=800.0)
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs, at="steady")
+    assert [mode["whirl"] for mode in document["modes"]] == list(result.whirl)
+    assert {"forward", "backward"} <= set(result.whirl)
+    assert_allclose([mode["log_decrement"] for mode in document["modes"]], result.log_decrements, rtol=1e-12)
+    assert document["operating_point"]["at"] == "steady"

@@ -9,6 +9,7 @@ coordinate), so that a track that jumps to another mode fails.
 import math
 import warnings
 
+import exudyn as exu
 import numpy as np
 from helpers import rrd_verifies
 from numpy.testing import assert_allclose
@@ -155,3 +156,35 @@ def test_radar_pass_sweep(tmp_path):
     assert_allclose(f, f[::-1], rtol=1e-9)
     assert math.isclose(np.degrees(example.PASS.elevation(45.0)[0]), 80.0)
     assert rrd_verifies(tmp_path / "pass.rrd")
+
+
+def test_rotor_campbell(tmp_path, capsys):
+    """The rotor's Campbell diagram: each tracked tilt mode's damped frequency at every speed the root of the inertial
+    model's characteristic equation continued in the speed (numpy's eigenvalues of the 4-DOF model of
+    tests/rigid_bodies.py, the AMB on the centre's y), its whirl constant along the sweep and the forward one's
+    critical speed where it meets the spin (between the points: the sweep interpolates, to 1e-3 here); the file
+    verifies."""
+    from rigid_bodies import rotor_model, upper_eigenvalues
+
+    from exumodal.models import rotor
+
+    result, critical = load_example("rotor_campbell").main(tmp_path / "rotor_campbell.rrd")
+    assert rrd_verifies(tmp_path / "rotor_campbell.rrd")
+    container = exu.SystemContainer()
+    built = rotor.build(container.AddSystem())
+    speeds = np.array(result.axes["spin"])
+
+    def tilt_frequencies(spin):
+        M, D, K = rotor_model(built.mass, built.transverse, built.polar, bearings=(1.0e7, 6.0e6, 2.0e3, 1.0e3), spin=spin,
+                              extra_stiffness=np.diag([4.0e6, 0, 0, 0]), extra_damping=np.diag([1.5e3, 0, 0, 0]))
+        values = upper_eigenvalues(M, D, K)
+        return np.sort(values.imag)
+
+    whirl = result.whirl
+    for sense in ("forward", "backward"):
+        (mode,) = [j for j in range(whirl.shape[1]) if set(whirl[1:, j]) == {sense}]
+        expected = [tilt_frequencies(spin)[3 if sense == "forward" else 2] for spin in speeds]
+        assert_allclose(result.damped_frequencies[:, mode], expected, rtol=1e-8)
+    (speed,) = critical
+    assert_allclose(tilt_frequencies(speed)[3], speed, rtol=1e-3)
+    assert "critical speeds (forward whirl = spin): " in capsys.readouterr().out

@@ -19,7 +19,7 @@ from ..errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
 from ..linearize import LinearizedSystem, linearize
 from ..participation import controller_participation
 from ..results import ModalResult
-from ..whirl import whirl
+from ..whirl import circular_basis, whirl
 from .dense import constraint_basis, dense_eigenpairs
 from .factorization import METHODS
 from .pencil import classified, normalized, orthogonalize_repeated
@@ -274,6 +274,7 @@ def _solve(lin, n_modes, sigma, which, solver, factorization):
     modes = modes.take(_chosen(modes, band, n_modes, sigma, which))
     eigenvalues, kinds = modes.eigenvalues, tuple(str(kind) for kind in modes.kinds)
     shapes = orthogonalize_repeated(eigenvalues, kinds, modes.right, pairs.pencil)
+    shapes = shapes @ circular_basis(lin, eigenvalues, kinds, pairs.to_coordinates @ shapes)  # a rotor's: forward, backward
     errors = pairs.pencil.backward_errors(eigenvalues, shapes)
     right, left = pairs.to_coordinates @ shapes, pairs.to_coordinates @ modes.left  # in the linearization's coordinates
     # the sparse solvers' constraints are bordered, not eliminated: each mode's G x is checked

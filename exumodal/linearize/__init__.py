@@ -121,8 +121,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         DroppedVelocitiesWarning where there are any); ``"steady"`` the
         steady state of the spinning 3-D rigid bodies: their spin held (in
         ``rotation_frame``'s increments), every other velocity zero, the
-        forces balanced (a rotor's static sag at speed; see
-        :func:`.operating_point.steady_state`); an :class:`OperatingPoint`
+        forces balanced (a rotor's static sag at speed; without spin the
+        static equilibrium; see :func:`.operating_point.steady_state`); an :class:`OperatingPoint`
         (e.g. from :func:`find_operating_point`); or ``(coordinates,
         velocities)`` / ``(coordinates, velocities, time)`` in Exudyn's
         global ODE2 order.
@@ -335,7 +335,14 @@ def _warn(model, point, evaluation, residuals, written_in):
             SaturationWarning,
             stacklevel=3,
         )
-    if not is_equilibrium(residuals):
+    if point.origin == "steady" and not is_equilibrium(residuals):
+        warnings.warn(
+            f"linearize: the operating point is a steady spin, not an equilibrium: its modes are those of the equations in "
+            f"{written_in}, constant where the spinning bodies are rotationally symmetric in their frames",
+            NonEquilibriumWarning,
+            stacklevel=3,
+        )
+    elif not is_equilibrium(residuals):
         at_rest = residuals[1] <= EQUILIBRIUM_TOLERANCE
         warnings.warn(
             f"linearize: the operating point is not an equilibrium (unbalanced force {residuals[0]:.1e} and velocity "

@@ -156,12 +156,11 @@ def steady_state(model, rotation_frame=None):
     the displacements y (translations and tilts, the dependent ones from the constraints) solve
     T(y)^T (M(q) q'' - f(q, q')) = 0 with q, q', q'' those of y at zero rates, by scipy's Levenberg-Marquardt
     (``scipy.optimize.root(method="lm")``; a free spin or translation is a zero direction it leaves alone).
-    A rotor on bearings under gravity sags there, as at rest; its time is 0.
+    A rotor on bearings under gravity sags there, as at rest; without spin it is the static equilibrium
+    (a sweep over the speed may start at 0). Its time is 0.
     """
     coordinates, velocities, first_order = model.initial_state()
     spin = spinning_velocities(model, velocities)
-    if not spin.any():
-        raise ModelError(f"{model.owner}: at='steady' holds the spin of spinning 3-D rigid bodies, and no body spins in this model: use at='static'")
     start = OperatingPoint(coordinates, spin, 0.0, first_order, origin="steady")
     charts = NodeCharts(model.info, start, rotation_frame, model.rigid_body_inertias)
     with model.session(start):

@@ -72,14 +72,20 @@ def _modes(owner, modes, count):
 
 
 def _table(result, numbers_, amplitudes):
-    rows = ["| mode | kind | f_n [Hz] | f_d [Hz] | zeta | Re lambda [1/s] | Im lambda [1/s] | amplitude |", "|---:|---|---:|---:|---:|---:|---:|---:|"]
+    rotor = any(result.whirl)  # a spinning body: log decrement and whirl, as rotor engineers read them
+    rows = [
+        "| mode | kind | f_n [Hz] | f_d [Hz] | zeta | Re lambda [1/s] | Im lambda [1/s] |" + (" log dec | whirl |" if rotor else "") + " amplitude |",
+        "|---:|---|---:|---:|---:|---:|---:|" + ("---:|---|" if rotor else "") + "---:|",
+    ]
+    decrements = result.log_decrements
     for number, amplitude in zip(numbers_, amplitudes):
         i = number - 1
         value = result.eigenvalues[i]
         shown = "not visible (moves no point of the scene)" if amplitude is None else f"{amplitude:.3g}"
         rows.append(
             f"| {number} | {result.kinds[i]} | {result.natural_frequencies_hz[i]:.6g} | {result.damped_frequencies_hz[i]:.6g} | "
-            f"{result.damping_ratios[i]:.4g} | {value.real:.6g} | {value.imag:.6g} | {shown} |"
+            f"{result.damping_ratios[i]:.4g} | {value.real:.6g} | {value.imag:.6g} |"
+            + (f" {decrements[i]:.4g} | {result.whirl[i]} |" if rotor else "") + f" {shown} |"
         )
     left_out = len(result) - len(numbers_)
     if left_out:
@@ -111,7 +117,7 @@ def log_mode_shapes(stream, scene, result, entity, q0, modes=None, amplitude=Non
         i = number - 1
         titles.append(
             (number, f"mode {number}: f_n {result.natural_frequencies_hz[i]:.4g} Hz, f_d {result.damped_frequencies_hz[i]:.4g} Hz, "
-             f"zeta {result.damping_ratios[i]:.3g} ({result.kinds[i]})")
+             f"zeta {result.damping_ratios[i]:.3g} ({result.kinds[i]}{', ' + result.whirl[i] + ' whirl' if result.whirl[i] else ''})")
         )
     stream.log(f"{entity}/table", rr.TextDocument(_table(result, numbers_, amplitudes), media_type=rr.MediaType.MARKDOWN), static=True)
     return modes_layout(entity, scene, titles), amplitudes

@@ -10,7 +10,8 @@ poles and shows the point's parameters and modal table.
                                    conjugates (static), the points coloured by their position
                                    in the sweep (dark blue first, yellow last)
 ``<entity>/root_locus/poles``      the point's poles on the timeline, labelled by tracked mode
-``<entity>/campbell/frequency``    f_n [Hz] per tracked mode along the sweep (not for a 2-D grid)
+``<entity>/campbell/frequency``    f_n [Hz] per tracked mode along the sweep (not for a 2-D grid), named
+                                   with its whirl (forward/backward) where a body spins
 ``<entity>/campbell/damping``      zeta per tracked mode along the sweep (not for a 2-D grid)
 ``<entity>/stability_map/...``     a 2-D grid only: max Re lambda per cell (blue stable, red
                                    unstable, darker further from the boundary, grey failed), the
@@ -114,7 +115,11 @@ def _log_root_locus(stream, entity, result, timeline, modes):
 
 
 def _log_campbell(stream, entity, result, timeline, modes):
-    names = [f"mode {mode + 1}" for mode in modes]
+    whirl = result.whirl
+    names = []
+    for mode in modes:  # a rotor's forward and backward whirl told apart (a mode may change its whirl along the sweep)
+        senses = [sense for sense in dict.fromkeys(whirl[:, mode]) if sense]
+        names.append(f"mode {mode + 1}" + (f" {'/'.join(senses)}" if senses else ""))
     index = rr.TimeColumn(timeline, sequence=np.arange(len(result)))
     for group, values in (("frequency", result.natural_frequencies_hz), ("damping", result.damping_ratios)):
         stream.log(f"{entity}/campbell/{group}", rr.SeriesLines(names=names, colors=[PALETTE[m % len(PALETTE)] for m in modes]), static=True)
@@ -169,11 +174,19 @@ def _point_text(result, i):
     if modal is None:
         failure = next(f for f in result.failures if f.index == i)
         return "\n".join(lines + [f"failed: {failure.error}"])
-    lines += ["| tracked mode | kind | f_n [Hz] | zeta | Re lambda [1/s] | Im lambda [1/s] |", "|---:|---|---:|---:|---:|---:|"]
+    rotor = any(modal.whirl)  # a spinning body: log decrement and whirl, as rotor engineers read them
+    lines += [
+        "| tracked mode | kind | f_n [Hz] | zeta | Re lambda [1/s] | Im lambda [1/s] |" + (" log dec | whirl |" if rotor else ""),
+        "|---:|---|---:|---:|---:|---:|" + ("---:|---|" if rotor else ""),
+    ]
+    decrements = modal.log_decrements
     for mode in np.flatnonzero(result.order[i] >= 0):
         k = result.order[i, mode]
         value = modal.eigenvalues[k]
-        lines.append(f"| {mode + 1} | {modal.kinds[k]} | {modal.natural_frequencies_hz[k]:.6g} | {modal.damping_ratios[k]:.4g} | {value.real:.6g} | {value.imag:.6g} |")
+        lines.append(
+            f"| {mode + 1} | {modal.kinds[k]} | {modal.natural_frequencies_hz[k]:.6g} | {modal.damping_ratios[k]:.4g} | {value.real:.6g} | {value.imag:.6g} |"
+            + (f" {decrements[k]:.4g} | {modal.whirl[k]} |" if rotor else "")
+        )
     lines += ["", "stable" if modal.is_stable else "**UNSTABLE**"]
     return "\n".join(lines)
 
