@@ -567,3 +567,29 @@ def test_modes_json_has_the_whirl_and_log_decrements(tmp_path, capsys):
     assert {"forward", "backward"} <= set(result.whirl)
     assert_allclose([mode["log_decrement"] for mode in document["modes"]], result.log_decrements, rtol=1e-12)
     assert document["operating_point"]["at"] == "steady"
+
+
+def test_create_rigid_body_converts_the_spin_with_the_reference_rotation(mbs):
+    """The README's Exudyn pitfall, measured: CreateRigidBody(initialRotationMatrix=R, initialAngularVelocity=w)
+    gives a body turned by Rz(0.5) Rx(0.3) the global angular velocity (7.66, 1.96, -0.30) instead of (8, 0, 0);
+    rates from the spin at the initial rotation (exumodal.models.rotor.spin_rates) give w."""
+    from exudyn.rigidBodyUtilities import EulerParameters2GLocal, EulerParameters2RotationMatrix, InertiaCuboid, RotationMatrixX, RotationMatrixZ
+
+    from exumodal.models.rotor import spin_rates
+
+    turn, meant = RotationMatrixZ(0.5) @ RotationMatrixX(0.3), np.array([8.0, 0.0, 0.0])
+    node_type = exu.NodeType.RotationEulerParameters
+    body = mbs.CreateRigidBody(inertia=InertiaCuboid(1000.0, [0.1, 0.2, 0.3]), referencePosition=[0.0, 0.0, 0.0], initialRotationMatrix=turn,
+                               initialAngularVelocity=list(meant), nodeType=node_type, show=False)
+    node = mbs.GetObject(body)["nodeNumber"]
+    data = mbs.GetNode(node)
+
+    def spin(rates):
+        p = np.asarray(data["referenceCoordinates"][3:]) + np.asarray(data["initialCoordinates"][3:])
+        return EulerParameters2RotationMatrix(p) @ EulerParameters2GLocal(p) @ rates
+
+    given = spin(np.asarray(data["initialVelocities"][3:]))
+    # what Exudyn does: the rates of w at the reference rotation (the identity here), applied at the turned one
+    assert_allclose(given, spin(spin_rates(node_type, np.eye(3), meant)), rtol=1e-12)
+    assert_allclose(given, [7.66, 1.96, -0.30], atol=5e-3)  # the README's numbers
+    assert_allclose(spin(spin_rates(node_type, turn, meant)), meant, atol=1e-12)
