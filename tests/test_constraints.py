@@ -154,8 +154,8 @@ def test_given_operating_point_and_restored_initial_state(mbs):
 @pytest.mark.parametrize(
     "at, error, message",
     [
-        ("equilibrium", exumodal.ParameterError, "at must be 'initial', 'static', an OperatingPoint or"),
-        (3.0, exumodal.InputTypeError, "at must be 'initial', 'static', an OperatingPoint or"),
+        ("equilibrium", exumodal.ParameterError, "at must be 'initial', 'static', 'steady', an OperatingPoint or"),
+        (3.0, exumodal.InputTypeError, "at must be 'initial', 'static', 'steady', an OperatingPoint or"),
         (([0.0], [0.0, 0.0]), exumodal.ParameterError, r"at coordinates must have shape \(2,\)"),
         (([0.0, math.nan], [0.0, 0.0]), exumodal.ParameterError, "at coordinates must be finite"),
     ],

@@ -103,11 +103,13 @@ def test_constrained_mass_spring_damper(mbs):
     Closed form: lambda = omega_0 (-zeta +- i sqrt(1 - zeta^2)), omega_0 = sqrt(k / m) = 50 rad/s,
     zeta = c / (2 sqrt(k m)) = 0.05: -2.5 +- 49.937461i; the single mode
     (the constraints leave one coordinate). Linearized at the static
-    equilibrium under the script's 80 N (the model is linear).
+    equilibrium under the script's 80 N (the model is linear); the script's initial velocity (1 m/s) is left out
+    there, and linearize says so.
     """
     constrained_mass_spring_damper(mbs)
     mbs.Assemble()
-    result = exumodal.solve_modes(exumodal.linearize(mbs, at="static"))
+    with pytest.warns(exumodal.DroppedVelocitiesWarning, match=r"the largest: 1 of node0/q0 \(node0/x\)"):
+        result = exumodal.solve_modes(exumodal.linearize(mbs, at="static"))
     closed_form = 50.0 * (-0.05 + 1j * np.sqrt(1 - 0.05**2))
     assert result.kinds == ("oscillatory",)
     assert_allclose(result.eigenvalues, [closed_form], rtol=1e-12)

@@ -89,7 +89,7 @@ def test_first_order_items_stay_in_the_classical_analysis(mbs):
 
 def test_static_is_refused_with_first_order_coordinates(mbs):
     actuated_mass(mbs)
-    with pytest.raises(exumodal.ModelError, match="at='static' needs Exudyn's static solver, which does not solve first-order"):
+    with pytest.raises(exumodal.ModelError, match="at='static' solves for the ODE2 coordinates only, not for first-order"):
         exumodal.linearize(mbs, at="static")
 
 

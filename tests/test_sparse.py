@@ -72,7 +72,7 @@ MODELS = {
     "arm-tip-damped": (lambda mbs: flexible_arm.build(mbs, n_elements=8, kp=1.0, kd=0.1, sensor="tip", bending_damping=0.01), dict()),
     "radar": (lambda mbs: radar.build(mbs), dict(at="static")),
     "ancf-cable": (lambda mbs: exudyn_models.ancf_cable(mbs, n_elements=8), dict()),
-    "constrained-mass": (lambda mbs: exudyn_models.constrained_mass_spring_damper(mbs), dict(at="static")),
+    "constrained-mass": (lambda mbs: exudyn_models.constrained_mass_spring_damper(mbs, initial_velocity=0.0), dict(at="static")),
     "ancf-plate": (lambda mbs: exudyn_models.ancf_thin_plate(mbs, n_elements=2), dict()),
     "pendulum": (lambda mbs: test_constraints.add_pendulum(mbs, 1.0, 2.0), dict()),
     "pid": (lambda mbs: _pid(mbs, ki=50.0, kd=4.8), dict(at="static")),
