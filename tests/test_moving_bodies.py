@@ -277,6 +277,8 @@ def test_rotation_frames_are_checked(mbs):
     mbs.CreateRigidBody(inertia=RigidBodyInertia(mass=1.0, inertiaTensor=np.eye(3), com=np.zeros(3)), referencePosition=[0.0, 0.0, 0.0], show=False)
     with pytest.raises(exumodal.ParameterError, match=r"rotation_frame must be one of \(None, 'spatial', 'body'\), got 'inertial'"):
         exumodal.linearize(mbs, rotation_frame="inertial")
+    with pytest.raises(exumodal.ParameterError, match=r"find_operating_point: rotation_frame must be one of .*, got \['body'\]"):
+        exumodal.find_operating_point(mbs, at="steady", rotation_frame=["body"])
     with pytest.raises(exumodal.ParameterError, match=r"rotation_frames\[3\] must be 'spatial' or 'body', got 'world'"):
         exumodal.LinearizedSystem(M=np.eye(1), D=np.zeros((1, 1)), K=np.eye(1), rotation_frames={3: "world"})
 

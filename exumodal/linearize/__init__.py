@@ -86,7 +86,7 @@ def _backend(model, sparse, independent):
         why = (
             "independent= was given" if independent is not None
             else "the model has Lie-group rotation nodes (RigidBodyRotVecLG), whose velocities are angular velocities, "
-            "not rates of their coordinates, and which are linearized as body-frame increments"
+            "not rates of their coordinates, and which are linearized as rotation increments"
         )
         raise ParameterError(f"{model.owner}: sparse=True linearizes in the model's coordinates, but {why}: a dense route (sparse=False)")
     elif sparse and info.n_first_order:
@@ -95,6 +95,12 @@ def _backend(model, sparse, independent):
             "linearize with sparse=False"
         )
     return SparseBackend(model) if sparse else DenseBackend(model)
+
+
+def _checked_frame(model, rotation_frame):
+    if not isinstance(rotation_frame, (str, type(None))) or rotation_frame not in ROTATION_FRAMES:
+        raise ParameterError(f"{model.owner}: rotation_frame must be one of {ROTATION_FRAMES}, got {rotation_frame!r}")
+    return rotation_frame
 
 
 def linearize(mbs, *, include_controllers=True, at="initial", independent=None, static_settings=None, sparse=None, rotation_frame=None):
@@ -130,7 +136,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         Write the equations in these independent coordinates (coordinate
         partitioning): global ODE2 indices, :class:`CoordinateLabel` or their
         strings such as ``"node1/q2"``; a 3-D rigid body's coordinates are
-        its body-frame increments ``"node3/tx"`` ... ``"node3/tz"`` (translation)
+        its increments (``rotation_frame``) ``"node3/tx"`` ... ``"node3/tz"`` (translation)
         and ``"node3/rx"`` ... ``"node3/rz"`` (rotation). Default:
         chosen by a pivoted factorization of the constraint Jacobian where the
         choice matters (see Notes).
@@ -226,7 +232,8 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     model's coordinates for a model without 3-D rigid bodies whose
     constraints, if any, are linear (their null space is then exact);
     otherwise independent coordinates with every 3-D rigid body in
-    increments of its body frame moving with the operating point. The
+    increments of its motion frozen at the operating point, in space or in
+    its body frame (``rotation_frame``: a rotor's whirl in space). The
     system's state is restored afterwards.
 
     The sparse path differs from the dense one in two documented ways: a
@@ -262,8 +269,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     array([[100.]])
     """
     model = ExudynModel(mbs)
-    if rotation_frame not in ROTATION_FRAMES:
-        raise ParameterError(f"linearize: rotation_frame must be one of {ROTATION_FRAMES}, got {rotation_frame!r}")
+    rotation_frame = _checked_frame(model, rotation_frame)
     backend = _backend(model, sparse, independent)
     point, evaluation = locate(model, at, backend, static_settings, rotation_frame)
     _warn_dropped_velocities(model, at, "linearize")
@@ -277,7 +283,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     chart = coordinate_chart(model, evaluation, equilibrium, independent, rotation_frame)
     if evaluation.is_sparse and not isinstance(chart, ModelCoordinates):  # off an equilibrium: a dense route after all
         if sparse:
-            what = "3-D rigid bodies is linearized in their body-frame increments" if model.info.rotation_node_types else "nonlinear constraints is linearized in independent coordinates"
+            what = "3-D rigid bodies is linearized in their rotation increments" if model.info.rotation_node_types else "nonlinear constraints is linearized in independent coordinates"
             raise ParameterError(
                 f"linearize: sparse=True linearizes in the model's coordinates, but off an equilibrium a model with {what}, "
                 "a dense route: linearize at an equilibrium (at='static') or with sparse=False"
@@ -354,7 +360,7 @@ def _warn(model, point, evaluation, residuals, written_in):
         )
 
 
-def find_operating_point(mbs, at="static", *, static_settings=None, sparse=None):
+def find_operating_point(mbs, at="static", *, static_settings=None, sparse=None, rotation_frame=None):
     """Find an operating point of an Exudyn system, to linearize about (once or repeatedly).
 
     Parameters
@@ -362,11 +368,13 @@ def find_operating_point(mbs, at="static", *, static_settings=None, sparse=None)
     mbs : exudyn.MainSystem
         The system; it is assembled first if it is not.
     at : str or tuple, optional
-        ``"static"`` (default), ``"initial"`` or ``(coordinates, velocities[, time])``, as in :func:`linearize`.
+        ``"static"`` (default), ``"steady"``, ``"initial"`` or ``(coordinates, velocities[, time])``, as in :func:`linearize`.
     static_settings : exudyn.SimulationSettings, optional
         Settings of Exudyn's static solver for ``at="static"``, as in :func:`linearize`.
     sparse : bool, optional
         Evaluate the system sparse in the static search, as in :func:`linearize`.
+    rotation_frame : str, optional
+        The frame of the increments in which ``at="steady"`` is solved, as in :func:`linearize`.
 
     Returns
     -------
@@ -379,7 +387,7 @@ def find_operating_point(mbs, at="static", *, static_settings=None, sparse=None)
         If the system cannot be assembled or has no static equilibrium.
     """
     model = ExudynModel(mbs, owner="find_operating_point")
-    located = locate(model, at, _backend(model, sparse, None), static_settings)
+    located = locate(model, at, _backend(model, sparse, None), static_settings, _checked_frame(model, rotation_frame))
     _warn_dropped_velocities(model, at, "find_operating_point")
     return located.point
 

@@ -9,8 +9,8 @@ into the equations in its coordinates:
   constraints kept in the constraint Jacobian, first-order (ODE1)
   coordinates as massless rows after them;
 - :class:`IndependentCoordinates`: every 3-D rigid body in increments of its
-  moving body frame (:mod:`.increments`), the constraints eliminated by
-  coordinate partitioning (:mod:`.partition`).
+  motion, in space or in its body frame (:mod:`.increments`), the
+  constraints eliminated by coordinate partitioning (:mod:`.partition`).
 
 :func:`coordinate_chart` chooses one, once per linearization.
 """
@@ -118,7 +118,8 @@ class ModelCoordinates:
 
 
 class IndependentCoordinates:
-    """Independent coordinates: 3-D rigid bodies as body-frame increments, the constraints eliminated (dense only).
+    """Independent coordinates: 3-D rigid bodies as increments (in space or their body frame), the constraints eliminated
+    (dense only).
 
     ``independent``: the coordinates a user chose (see :func:`exumodal.linearize`), or None (a pivoted
     factorization of the constraint Jacobian chooses); ``rotation_frame``: the frame of the rigid bodies'

@@ -50,7 +50,8 @@ class DenseBackend:
 
         Forward differences are O(step); two steps h, h/2 give 2 J(h/2) - J(h) = J + O(h^2). The errors
         (2-norms of D and K) estimate what is left: J(h) - J(h/2) is the first-order error at h/2, the
-        remainder about that times the relative step (times 10).
+        remainder about that times the relative step (times 10). On turning 3-D rotations those columns
+        come from :meth:`_force_columns` instead.
         """
         results = []
         for step in (_RICHARDSON_STEP, _RICHARDSON_STEP / 2):
@@ -58,14 +59,15 @@ class DenseBackend:
                 results.append(self.model.stiffness_and_damping())
         (K1, D1), (K2, D2) = results
         K, D = 2.0 * K2 - K1, 2.0 * D2 - D1
-        changes = [D1 - D2, K1 - K2]
+        changes, replaced = [D1 - D2, K1 - K2], (0.0, 0.0)
         moving = self._moving_rotations(point)
-        if moving.size:
+        if moving.size:  # these columns by central differences instead, with their own accuracy
             K_moving, D_moving = self._force_columns(point, moving)
             K[:, moving], D[:, moving] = K_moving, D_moving
-            for change, replaced in zip(changes, (D_moving, K_moving)):
-                change[:, moving] = DIFFERENCE_ACCURACY * replaced / (10.0 * _RICHARDSON_STEP)
-        return K, D, tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(change) for change in changes)
+            for change in changes:
+                change[:, moving] = 0.0
+            replaced = (DIFFERENCE_ACCURACY * np.linalg.norm(D_moving), DIFFERENCE_ACCURACY * np.linalg.norm(K_moving))
+        return K, D, tuple(10.0 * _RICHARDSON_STEP * np.linalg.norm(change) + other for change, other in zip(changes, replaced))
 
     def _moving_rotations(self, point):
         """The rotation coordinates of the 3-D rigid-body nodes that turn at ``point``."""

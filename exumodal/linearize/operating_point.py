@@ -58,7 +58,7 @@ def locate(model, at, backend, static_settings=None, rotation_frame=None):
 
 
 def _given_point(model, at):
-    """The :class:`OperatingPoint` of ``at`` (but ``"static"``): the initial state, a point or a tuple."""
+    """The :class:`OperatingPoint` of ``at`` (but ``"static"`` and ``"steady"``): the initial state, a point or a tuple."""
     owner, info = model.owner, model.info
     coordinates, velocities, first_order = model.initial_state()
     if isinstance(at, OperatingPoint):

@@ -78,7 +78,7 @@ def independent_indices(charts, independent, model_labels):
         if name not in names:
             node = name.split("/")[0]
             own = [n for n in names if n.startswith(node + "/")]
-            hint = f"; node {node}'s are {', '.join(own)} (a 3-D rigid body's increments in its body frame)" if own else ""
+            hint = f"; node {node}'s are {', '.join(own)} (a 3-D rigid body's translation and rotation increments)" if own else ""
             raise ParameterError(f"linearize: independent coordinate {name!r} is not one of the linearization's coordinates{hint}")
         indices.append(names.index(name))
     if len(set(indices)) != len(indices):

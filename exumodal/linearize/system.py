@@ -14,7 +14,8 @@ class CoordinateLabel(NamedTuple):
     """One coordinate of a linearization: an Exudyn node and the node's local coordinate.
 
     ``coordinate`` is the index of one of the node's ODE2 coordinates
-    (``"node3/q2"``), or the name of a body-frame rotation increment of a
+    (``"node3/q2"``), or the name of a rotation increment (in space or in the
+    body frame: :attr:`LinearizedSystem.rotation_frames`) of a
     rigid-body node (``"rx"``, ``"ry"``, ``"rz"``: ``"node3/rx"``), which
     replaces the node's rotation parameters where they are linearized as
     rotations (see :func:`exumodal.linearize`).
@@ -124,7 +125,7 @@ class LinearizedSystem:
     The rows and columns of M, D, K are the coordinates named by ``labels``:
     the model's global ODE2 coordinates, or, where :func:`exumodal.linearize`
     wrote the equations in independent coordinates (coordinate partitioning,
-    rotations as body-frame increments), those; ``to_model`` maps them to the
+    rotations as increments in space or in the body frame), those; ``to_model`` maps them to the
     model's coordinates (``model_labels``), in which mode shapes are reported.
 
     With constraints, the coordinates are also bound by
