@@ -25,7 +25,6 @@ engineers read them.
 """
 
 import numpy as np
-import scipy.linalg
 
 #: an orbit whose angular momentum is below this fraction of its size is a line (no sense)
 _LINEAR = 1e-8
@@ -97,8 +96,9 @@ def circular_basis(lin, eigenvalues, kinds, right):
 
     Within the plane of shapes of a repeated eigenvalue (the columns of ``right`` of one group, in
     ``lin``'s coordinates) the orbital angular momentum is a Hermitian form c^H H c and the orbit's size
-    c^H S c; the eigenvectors of H c = mu S c are the shapes of extreme whirl, forward and backward. The
-    identity where nothing spins in space, and for groups whose shapes do not all move a spinning body.
+    c^H S c; the eigenvectors of H c = mu S c in the range of S are the shapes of extreme whirl, forward and
+    backward, and S's null space (no lateral motion: an axial mode at the same frequency) is kept apart. The
+    identity where nothing spins in space.
     """
     count = len(eigenvalues)
     basis = np.eye(count, dtype=complex)
@@ -118,10 +118,13 @@ def circular_basis(lin, eigenvalues, kinds, right):
                 P, Q = row_a @ group, row_b @ group
                 H += weight * (np.outer(Q.conj(), P) - np.outer(P.conj(), Q)) / 2j
                 S += weight * (np.outer(P.conj(), P) + np.outer(Q.conj(), Q))
-            sizes = np.linalg.eigvalsh(S)
-            if sizes.min() > 1e-12 * sizes.max():
-                _, vectors = scipy.linalg.eigh(H, S)
-                basis[start:stop, start:stop] = vectors[:, ::-1]  # forward (largest h) first
+            sizes, vectors = np.linalg.eigh(S)
+            moving = sizes > 1e-12 * sizes.max(initial=0.0)  # the combinations that move a spinning body across its axis
+            if moving.any():
+                scaled = vectors[:, moving] / np.sqrt(sizes[moving])
+                _, rotation = np.linalg.eigh(scaled.conj().T @ H @ scaled)
+                # forward (largest h) first, then what has no lateral motion (an axial mode of the same frequency)
+                basis[start:stop, start:stop] = np.hstack([scaled @ rotation[:, ::-1], vectors[:, ~moving]])
         start = stop
     return basis
 

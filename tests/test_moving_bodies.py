@@ -595,3 +595,34 @@ def test_create_rigid_body_converts_the_spin_with_the_reference_rotation(mbs):
     assert_allclose(given, spin(spin_rates(node_type, np.eye(3), meant)), rtol=1e-12)
     assert_allclose(given, [7.66, 1.96, -0.30], atol=5e-3)  # the README's numbers
     assert_allclose(spin(spin_rates(node_type, turn, meant)), meant, atol=1e-12)
+
+
+@ALL_NODES
+def test_the_issues_rotor_is_stable_with_its_triple_eigenvalue_told_apart(mbs, node_type):
+    """The issue's rotor (m = 5 kg, I_t = 0.1, I_p = 0.02 kg m^2, spinning at 1000 rad/s about z on two Cartesian
+    spring-dampers k = 1e5 N/m, c = 20 N s/m at +-0.5 m): before issue 20 'unstable' with Euler parameters
+    (Re lambda +3.88) and Rxyz (+24.2). Its translations across and along the axis share lambda = -c/m +- i
+    sqrt(2k/m - (c/m)^2) (a triple eigenvalue): one forward and one backward circular whirl and the axial mode;
+    the tilts are the inertial model's (to 1e-8)."""
+    mass, transverse, polar, k, c, offset, spin = 5.0, 0.1, 0.02, 1e5, 20.0, 0.5, 1000.0
+    inertia = RigidBodyInertia(mass=mass, inertiaTensor=np.diag([transverse, transverse, polar]), com=np.zeros(3))
+    body = mbs.CreateRigidBody(inertia=inertia, referencePosition=[0.0, 0.0, 0.0], nodeType=node_type, show=False)
+    node = mbs.GetObject(body)["nodeNumber"]
+    mbs.SetNodeParameter(node, "initialVelocities", [0.0, 0.0, 0.0] + list(initial_rates(node_type, np.array([0.0, 0.0, spin]), np.eye(3))))
+    ground = mbs.CreateGround(show=False)
+    for s in (-offset, offset):
+        journal = mbs.AddMarker(MarkerBodyPosition(bodyNumber=body, localPosition=[0.0, 0.0, s]))
+        seat = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=[0.0, 0.0, s]))
+        mbs.AddObject(ObjectConnectorCartesianSpringDamper(markerNumbers=[journal, seat], stiffness=[k] * 3, damping=[c] * 3))
+    with pytest.warns(exumodal.NonEquilibriumWarning):
+        result = exumodal.modal_analysis(mbs)
+    assert result.is_stable
+    moving, whirl = _elastic(result)
+    translation = -c / mass + 1j * np.sqrt(2 * k / mass - (c / mass) ** 2)
+    M, D, K = rotor_model(mass, transverse, polar, bearings=(k, k, c, c), spin=spin, offset=offset)
+    tilts = [value for value in upper_eigenvalues(M, D, K) if abs(value - translation) > 1e-6 * abs(translation)]
+    expected = _ordered(np.concatenate([[translation] * 3, tilts]))
+    assert_allclose(moving, expected, rtol=0, atol=1e-8 * np.abs(expected).max())
+    triple = [w for w, value in zip(whirl, moving) if abs(value - translation) <= 1e-6 * abs(translation)]
+    assert sorted(triple) == ["", "backward", "forward"]
+    assert [w for w, value in zip(whirl, moving) if abs(value - translation) > 1e-6 * abs(translation)] == ["backward", "forward"]
