@@ -425,7 +425,7 @@ def test_sparse_route_refuses_lie_group_nodes_and_rigid_bodies_off_an_equilibriu
     spinning_box(mbs, node_type=exu.NodeType.RotationEulerParameters, turn=np.eye(3), axis=2)
     chain.build(mbs, n=20, force=0.0)
     mbs.Assemble()
-    with pytest.raises(exumodal.ParameterError, match="off an equilibrium a model with 3-D rigid bodies is linearized in their body-frame increments, a dense route"):
+    with pytest.raises(exumodal.ParameterError, match="off an equilibrium a model with 3-D rigid bodies is linearized in their rotation increments, a dense route"):
         exumodal.linearize(mbs, sparse=True)
     monkeypatch.setattr(sys.modules["exumodal.linearize"], "SPARSE_ABOVE", 10)
     with pytest.warns(exumodal.NonEquilibriumWarning):
