@@ -140,8 +140,12 @@ class IndependentCoordinates:
             reduced = reduced_matrices(partition, rates, (e.M, e.D, e.K, residual), e.errors)
         written_in = "the independent coordinates " + ", ".join(str(label) for label in partition.labels)
         if charts.frames:
-            where = {"spatial": "in space", "body": "in its body frame"}
-            written_in += " (the increments of " + ", ".join(f"node {node} {where[frame]}" for node, frame in charts.frames.items()) + ")"
+            where = {"spatial": "in space", "body": "in the body frame"}
+            groups = {frame: [str(node) for node, f in charts.frames.items() if f == frame] for frame in where}
+            written_in += " (rigid-body increments " + "; ".join(
+                f"{where[frame]}: node{'s' if len(nodes) > 1 else ''} " + (", ".join(nodes) if len(nodes) <= 4 else f"{nodes[0]} ... {nodes[-1]} ({len(nodes)})")
+                for frame, nodes in groups.items() if nodes
+            ) + ")"
         return Equations(
             reduced.M, reduced.D, reduced.K, partition.labels, reduced.errors, point.coordinates, point.velocities, e.accelerations, written_in,
             to_model=reduced.to_model, model_labels=model.info.labels, rotation_frames=charts.frames, spins=charts.spins,

@@ -286,6 +286,20 @@ def _saddle_point(rows, constraint_rows, G):
     return np.block([[rows, constraint_rows], [G, np.zeros((m, m))]])
 
 
+def static_step(evaluation, constraint_residual, position_jacobian):
+    """The Newton step dq toward the static equilibrium from an evaluation at rest (dense or sparse).
+
+    [K_t G^T; G_q 0][dq; dlambda] = [f - G^T lambda; -C(q)] with K_t = K + K_constraints, the
+    linearization's tangent, which Exudyn's static solver lacks (the preloaded constraints' stiffness:
+    a pendulum's, at rest and off its hanging position), and G_q = dC/dq (``position_jacobian``; G
+    itself is by the velocity coordinates, which differ at Lie-group nodes); solved in the
+    least-squares sense, so that nothing moves along a direction that nothing holds (a free rotation).
+    """
+    e = evaluation
+    rhs = np.concatenate([e.forces - e.G.T @ e.multipliers, -np.asarray(constraint_residual, dtype=float)])
+    return _least_squares(_saddle_point(e.K + e.K_constraints, e.G.T, position_jacobian), rhs)[: len(e.forces)]
+
+
 def _checked_accelerations(M, G, forces, gamma, accelerations, multipliers):
     """Exudyn's accelerations and multipliers where they solve [M C^T; C 0][a; lambda] = [f; -gamma], else that system's
     least-squares solution.

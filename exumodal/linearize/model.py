@@ -15,6 +15,7 @@ from functools import cached_property
 
 import exudyn as exu
 import numpy as np
+import scipy.sparse
 
 from ..controllers import controllers_of, saturated_controllers
 from ..errors import InputTypeError, ModelError
@@ -247,6 +248,17 @@ class ModelInfo:
         for node_type, rotation in self.rotation_coordinates:
             mask[rotation] = node_type not in LIE_GROUP_NODE_TYPES
         return mask
+
+    def by_coordinates(self, G, coordinates):
+        """A constraint Jacobian by the velocity coordinates (Exudyn's) turned into one by the coordinates: at Lie-group
+        nodes the velocity coordinates are omega = J_r(nu) nu', so dC/dnu = G J_r(nu); elsewhere they are the rates."""
+        if not self.lie_group_rotations:
+            return G
+        G = G.tolil() if scipy.sparse.issparse(G) else np.array(G, dtype=float)
+        for rows in self.lie_group_rotations:
+            block = G[:, rows]
+            G[:, rows] = (block.toarray() if scipy.sparse.issparse(block) else block) @ right_jacobian(self.reference[rows] + coordinates[rows])
+        return G.tocsr() if scipy.sparse.issparse(G) else G
 
     def position_rate(self, coordinates, velocities):
         """dq/dt of the coordinates for velocity coordinates q' (they differ at Lie-group nodes: J_r(nu) nu' = omega)."""

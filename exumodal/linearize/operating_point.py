@@ -10,7 +10,7 @@ import scipy.sparse.linalg
 
 from ..checks import real_number
 from ..errors import InputTypeError, ModelError, ParameterError
-from .evaluation import evaluate, matrix_norm
+from .evaluation import evaluate, matrix_norm, static_step
 from .increments import NodeCharts
 from .partition import Partition
 from .system import OperatingPoint, frozen_array
@@ -20,6 +20,8 @@ EQUILIBRIUM_TOLERANCE = 1e-10
 _AT = "at must be 'initial', 'static', 'steady', an OperatingPoint or (coordinates, velocities[, time])"
 # the steady state's residual (the chart's forces) that counts as balanced, relative to the forces that make it up
 _STEADY_TOLERANCE = 1e-9
+#: Newton steps of the static search after Exudyn's static solver (quadratic convergence needs two or three)
+_NEWTON_ITERATIONS = 20
 
 
 #: constraint residuals (position level) that count as satisfied, relative to the model's length scale: a transient's
@@ -110,34 +112,56 @@ def consistent(model, point):
 
 
 def static_equilibrium(model, backend, settings=None):
-    """The static equilibrium under the model's loads, by Exudyn's static solver, as :class:`Located`.
+    """The static equilibrium under the model's loads, by Exudyn's static solver and a Newton polish, as :class:`Located`.
 
     Its time is the end of Exudyn's load steps, ``loadStepStart +
     loadStepDuration`` (1 s with Exudyn's defaults), which matters for loads
     that are functions of time. A system already in equilibrium there (by
-    its residual forces) is taken as it is: Exudyn's static solver needs a
-    regular Jacobian, which a hanging pendulum does not have. Otherwise the
-    solver is run (again from its result while the residual is above
-    :data:`EQUILIBRIUM_TOLERANCE`, at most twice). The evaluation that comes
-    along is :func:`.evaluation.evaluate`'s without its check of load user
-    functions. ``settings``: Exudyn's, copied (see
-    :meth:`.model.ExudynModel.static_settings`).
+    :func:`equilibrium_residuals`) is taken as it is. Otherwise Exudyn's
+    static solver runs from the initial state (``settings``: Exudyn's, copied,
+    see :meth:`.model.ExudynModel.static_settings`), and from its result, or
+    from the initial state where it fails (its Jacobian lacks the preloaded
+    constraints' stiffness: singular for a pendulum at its first load step),
+    Newton steps with the linearization's tangent (:func:`.evaluation.static_step`)
+    continue until :func:`is_equilibrium` holds, at most
+    :data:`_NEWTON_ITERATIONS`. The evaluation that comes along is
+    :func:`.evaluation.evaluate`'s without its check of load user functions.
     """
     settings = model.static_settings(settings, sparse=backend.sparse)
     time = settings.staticSolver.loadStepStart + settings.staticSolver.loadStepDuration
     coordinates, velocities, first_order = model.initial_state()
-    point = OperatingPoint(coordinates, np.zeros_like(velocities), time, first_order, origin="static")
-    for attempt in range(3):
-        if attempt:
-            point = OperatingPoint(model.solve_static(settings, point), point.velocities, time, first_order, origin="static")
+
+    def at(q):
+        point = OperatingPoint(q, np.zeros_like(velocities), time, first_order, origin="static")
         evaluation = evaluate(model, point, backend, check_loads=False)
-        residuals = equilibrium_residuals(evaluation, model.info.length)
-        if is_equilibrium(residuals):
+        with model.session(point, sparse=backend.sparse):
+            residual = model.constraint_residual()
+        # balanced, and on the constraints (a Newton step along a curved one leaves it to second order)
+        balanced = is_equilibrium(equilibrium_residuals(evaluation, model.info.length))
+        return point, evaluation, residual, balanced and np.abs(residual).max(initial=0.0) <= EQUILIBRIUM_TOLERANCE * model.info.length
+
+    point, evaluation, residual, done = at(coordinates)
+    exudyn_failed = None
+    if not done:
+        try:
+            point, evaluation, residual, done = at(model.solve_static(settings, point))
+        except ModelError as error:
+            exudyn_failed = error
+    for _ in range(_NEWTON_ITERATIONS):
+        if done:
             return Located(point, evaluation)
+        step = static_step(evaluation, residual, model.info.by_coordinates(evaluation.G, point.coordinates))
+        point, evaluation, residual, done = at(point.coordinates + step)
+    if done:
+        return Located(point, evaluation)
+    unbalanced = equilibrium_residuals(evaluation, model.info.length)[0]
     raise ModelError(
-        f"{model.owner}: Exudyn's static solver stopped at a state whose unbalanced force is {residuals[0]:.1e} of the "
-        f"force scale ||K|| L (an equilibrium has < {EQUILIBRIUM_TOLERANCE:g}); pass static_settings= with tighter "
-        "staticSolver.newton tolerances"
+        f"{model.owner}: no static equilibrium found: "
+        + (f"{exudyn_failed}; " if exudyn_failed is not None else "")
+        + f"after {_NEWTON_ITERATIONS} Newton steps from {'the initial state' if exudyn_failed is not None else 'its solution'} "
+        f"the unbalanced force is {unbalanced:.1e} and the constraints' residual {np.abs(residual).max(initial=0.0):.1e} m (an "
+        f"equilibrium has < {EQUILIBRIUM_TOLERANCE:g} of the force scale and of the model's size); pass static_settings= "
+        "(load steps, staticSolver.newton tolerances) or start the model nearer its equilibrium"
     )
 
 
@@ -187,21 +211,44 @@ def steady_state(model, rotation_frame=None):
 
 
 def _free_part(G, vector):
-    """||N^T vector|| for an orthonormal basis N of the null space of G: the part of ``vector`` the constraints cannot carry."""
+    """The part of ``vector`` the constraints cannot carry (its projection on the null space of G), dense or sparse G."""
     if not G.shape[0]:
-        return float(np.linalg.norm(vector))
+        return np.asarray(vector, dtype=float)
     if not scipy.sparse.issparse(G):
-        return float(np.linalg.norm(scipy.linalg.null_space(G).T @ vector))
+        basis = scipy.linalg.null_space(G)
+        return basis @ (basis.T @ vector)
     carried = scipy.sparse.linalg.lsqr(G.T, vector, atol=1e-15, btol=1e-15, iter_lim=10 * G.shape[0])[0]
-    return float(np.linalg.norm(vector - G.T @ carried))
+    return vector - G.T @ carried
+
+
+#: a coordinate's stiffness is at least this fraction of the largest one's in the equilibrium test (round-off of a
+#: coordinate without stiffness of its own must not count as a displacement)
+_STIFFNESS_FLOOR = 1e-6
+
+
+def unbalanced_displacement(free, K, noise):
+    """max_i |r_i| / K_ii: the largest displacement the unbalanced force r (``free``) would cause, coordinate by
+    coordinate (dense or sparse K; K_ii at least :data:`_STIFFNESS_FLOOR` of the largest; |r_i| up to ``noise``
+    counts as none). A 0.1 N tip load on a beam with an axial stiffness of 2e7 N counts
+    here, where ||r|| / ||K|| is dominated by the axial stiffness. Infinite where a force acts on a coordinate that
+    nothing holds (a free body pushed)."""
+    stiffness = np.abs(np.asarray(K.diagonal(), dtype=float))
+    scale = np.maximum(stiffness, _STIFFNESS_FLOOR * stiffness.max(initial=0.0))
+    magnitude = np.where(np.abs(free) <= noise, 0.0, np.abs(free))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(np.where(magnitude == 0, 0.0, magnitude / scale).max(initial=0.0))
 
 
 def equilibrium_residuals(evaluation, length):
-    """(unbalanced force, velocity term) relative to the force scale ||K|| L of the motions the constraints allow.
+    """(unbalanced force, velocity term), both relative: zero at an equilibrium.
 
-    The unbalanced force is the part of f that the constraints cannot carry;
-    the velocity term ||v|| max(||D||, sqrt(||M|| ||K||)) measures the forces
-    the velocities make. Both are zero at an equilibrium. Norms of M, D, K are
+    The unbalanced force r is the part of f that the constraints cannot
+    carry, measured two ways, the larger counts: against the force scale
+    ||K|| L of the motions the constraints allow, and as the displacement it
+    would cause coordinate by coordinate (:func:`unbalanced_displacement`)
+    against the model's length scale L, so that a small load on a stiff
+    model counts. The velocity term ||v|| max(||D||, sqrt(||M|| ||K||))
+    measures the forces the velocities make, against ||K|| L. Norms of M, D, K are
     those in the null space of the constraints; of sparse matrices, the whole
     matrices' (an upper bound). First-order coordinates add their rates
     x' = f1 to the unbalanced force, relative to the rates that the
@@ -217,7 +264,11 @@ def equilibrium_residuals(evaluation, length):
         norms = [np.linalg.norm(A) if A.size else 0.0 for A in (basis.T @ A @ basis for A in matrices)]
     scale = norms[2] * length
     relative = lambda value, scale: value / scale if scale > 0 else (0.0 if value == 0 else np.inf)  # noqa: E731
-    unbalanced = relative(_free_part(e.G, e.forces), scale)
+    free = _free_part(e.G, e.forces)
+    # a force below the tolerance of what acts or what the constraints carry is balanced, whatever holds it (the
+    # round-off of the null-space projection grows with the model: 2e-15 N on 1.96 N bars, more on 90 of them)
+    noise = EQUILIBRIUM_TOLERANCE * max(np.abs(e.forces).max(initial=0.0), np.abs(e.G.T @ e.multipliers).max(initial=0.0))
+    unbalanced = max(relative(np.linalg.norm(free), scale), unbalanced_displacement(free, matrices[2], noise) / length)
     velocity_term = relative(np.linalg.norm(velocities) * max(norms[1], np.sqrt(norms[0] * norms[2])), scale)
     first = e.first_order
     if first is not None:  # x' = f1 = 0, against the rates the coordinates' scales make
