@@ -268,6 +268,21 @@ def _modes(arguments, out):
     return 0
 
 
+def _newton_settings(arguments):
+    """Exudyn settings of the transient's Newton iteration from --newton-residual-mode and --newton-tolerance (None:
+    simulate's defaults)."""
+    if arguments.newton_residual_mode == 0 and arguments.newton_tolerance is None:
+        return None
+    settings = exu.SimulationSettings()
+    settings.timeIntegration.verboseMode = 0
+    newton = settings.timeIntegration.newton
+    newton.useModifiedNewton = True  # as simulate's own defaults
+    newton.residualMode = arguments.newton_residual_mode
+    if arguments.newton_tolerance is not None:
+        newton.relativeTolerance = positive_number("--newton-tolerance", "RTOL", arguments.newton_tolerance)
+    return settings
+
+
 def _verify(arguments, out):
     from .verify import DAMPING_TOLERANCE, FREQUENCY_TOLERANCE, verify  # (exumodal.verify is the function)
 
@@ -293,6 +308,7 @@ def _verify(arguments, out):
         channels=arguments.channel or None,
         rotation_frame=arguments.rotation_frame,
         spectral_radius=spectral_radius,
+        settings=_newton_settings(arguments),
     )
     tolerances = f"f_d within {FREQUENCY_TOLERANCE:g} (relative), zeta within {DAMPING_TOLERANCE:g}"
     if arguments.json:
@@ -536,6 +552,11 @@ def _parser():
     check.add_argument("--t-start", type=float, metavar="T", help="identify from this time on [s], after the loads have stopped changing (default: from the first motion)")
     check.add_argument("--channel", action="append", metavar="COORDINATE", help="a coordinate whose velocity is identified, e.g. node1/q0 (repeatable; default all)")
     check.add_argument("--spectral-radius", type=float, default=1.0, metavar="R", help="generalized-alpha spectral radius in [0, 1] (default 1: no numerical damping)")
+    check.add_argument(
+        "--newton-residual-mode", type=int, choices=[0, 1], default=0, metavar="MODE",
+        help="Exudyn's Newton convergence test: 0 on the residual (default), 1 on the increments (very stiff elements: beams)",
+    )
+    check.add_argument("--newton-tolerance", type=float, metavar="RTOL", help="Exudyn's Newton relative tolerance of the transient (default Exudyn's, 1e-8)")
     check.add_argument("--rrd", metavar="PATH", help="write the transient to this Rerun file")
     check.add_argument("--entity", default="model", help="Rerun entity path of the run (default: model)")
     check.set_defaults(run=_verify)

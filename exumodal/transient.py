@@ -472,5 +472,11 @@ def simulate(
             stream.disconnect()  # flushes and writes the footer: the file is complete, also after a failure
     if failure is not None:
         message = f"{owner}: at t = {failed_at:.6g} s (after {len(history)} recorded steps): {failure}"
+        if failed_at <= step * (1 + 1e-9) and solver_settings.timeIntegration.newton.residualMode == 0:
+            message += (
+                "; at the first step: a model with very stiff elements (a beam's axial stiffness) may need Newton "
+                "convergence on increments, settings.timeIntegration.newton.residualMode = 1 (on the command line "
+                "--newton-residual-mode 1), or a smaller step"
+            )
         raise SimulationError(message, failed_at) from cause
     return history

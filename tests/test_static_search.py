@@ -9,6 +9,8 @@ position by a PD on its angle: kp (theta_ref - theta) = m g d sin(theta) (scipy'
 (kp + m g d cos(theta)) / I_pivot.
 """
 
+import warnings
+
 import exudyn as exu
 import numpy as np
 import pytest
@@ -136,3 +138,22 @@ def test_a_cart_pendulum_released_from_an_angle_hangs_at_static(mbs):
     assert result.kinds.count("rigid") == 2
     swing = [f for f, kind in zip(result.natural_frequencies, result.kinds) if kind != "rigid"]
     assert_allclose(swing, [np.sqrt(GRAVITY * (cart_mass + bob_mass) / (cart_mass * length))], rtol=1e-8)
+
+
+def test_a_transient_that_fails_at_its_first_step_names_the_setting_to_try(mbs, tmp_path):
+    """The stiff beam's transient fails at its first step with Exudyn's default Newton test (on the residual); the
+    error names residualMode = 1 and the command line's option, with which `exumodal verify` runs the transient."""
+    from exumodal.cli import main
+
+    cantilever(mbs, **CANTILEVER)
+    with pytest.raises(exumodal.SimulationError, match=r"at the first step: .*residualMode = 1 \(on the command line --newton-residual-mode 1\)"):
+        exumodal.simulate(mbs, 0.01, step=1e-4)
+    script = tmp_path / "beam.py"
+    script.write_text("from test_static_search import CANTILEVER, cantilever\n\n\ndef build(mbs):\n    cantilever(mbs, **CANTILEVER)\n")
+    arguments = ["verify", str(script), "--t-end", "0.01", "--step", "1e-4", "--json"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", exumodal.NonEquilibriumWarning)
+        # the beam's identification (noisy, 48 singular values above rtol) is issue 21's next item: here only the run
+        warnings.simplefilter("ignore", exumodal.AccuracyWarning)
+        assert main(arguments) == 2  # the first step fails
+        assert main([*arguments, "--newton-residual-mode", "1", "--newton-tolerance", "1e-9"]) in (0, 1)  # it runs
