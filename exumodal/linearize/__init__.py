@@ -273,11 +273,11 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
     backend = _backend(model, sparse, independent)
     point, evaluation = locate(model, at, backend, static_settings, rotation_frame)
     _warn_dropped_velocities(model, at, "linearize")
-    consistent(model, point)
     # the static search's last evaluation is this one, but for its controllers (always in) and its check of the
     # load user functions (left out there)
     if evaluation is None or not include_controllers or model.info.feedback_loads:
         evaluation = evaluate(model, point, backend, include_controllers=include_controllers)
+    consistent(model, evaluation)
     residuals = equilibrium_residuals(evaluation, model.info.length)
     equilibrium = is_equilibrium(residuals)
     chart = coordinate_chart(model, evaluation, equilibrium, independent, rotation_frame)

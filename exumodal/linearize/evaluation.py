@@ -71,7 +71,8 @@ class Evaluation:
     (2-norms) numerical derivatives left in (D, K); ``curved_constraints``
     whether C_q changes with the configuration; ``unseen_loads`` the fraction of
     the load user functions' state dependence Exudyn's Jacobian misses (0:
-    none, or not checked). The matrices are numpy arrays, or ``scipy.sparse``
+    none, or not checked); ``constraint_residual`` the algebraic equations
+    C(q) at the point (position level). The matrices are numpy arrays, or ``scipy.sparse``
     ones from the sparse backend (:attr:`is_sparse`).
     """
 
@@ -88,6 +89,7 @@ class Evaluation:
     curved_constraints: bool
     first_order: FirstOrder = None
     unseen_loads: float = 0.0
+    constraint_residual: np.ndarray = None
 
     @property
     def is_sparse(self):
@@ -134,7 +136,7 @@ def evaluate(model, point, backend, *, include_controllers=True, check_loads=Tru
     else:
         K, D, (error_D, error_K) = jacobians.K - jacobians.K_open, jacobians.D - jacobians.D_open, jacobians.mechanics_errors
     with model.session(point, sparse=backend.sparse):
-        G, forces = backend.constraint_jacobian(), model.forces()
+        G, forces, residual = backend.constraint_jacobian(), model.forces(), model.constraint_residual()
         gamma = curvature(model, point.coordinates, point.velocities, backend.constraint_jacobian)
         if massless:
             force_rate = _force_rate(model, point)
@@ -155,7 +157,7 @@ def evaluate(model, point, backend, *, include_controllers=True, check_loads=Tru
     if info.n_first_order:
         first_order = first_order_couplings(model, point)
         error_K += DIFFERENCE_ACCURACY * np.linalg.norm(first_order.forces_by_x)
-    return Evaluation(point, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K), curved, first_order, unseen)
+    return Evaluation(point, M, D, K, K_constraints, G, forces, accelerations, multipliers, (error_D, error_K), curved, first_order, unseen, residual)
 
 
 def changes_with_configuration(model, evaluate_matrix):
@@ -286,7 +288,7 @@ def _saddle_point(rows, constraint_rows, G):
     return np.block([[rows, constraint_rows], [G, np.zeros((m, m))]])
 
 
-def static_step(evaluation, constraint_residual, position_jacobian):
+def static_step(evaluation, position_jacobian):
     """The Newton step dq toward the static equilibrium from an evaluation at rest (dense or sparse).
 
     [K_t G^T; G_q 0][dq; dlambda] = [f - G^T lambda; -C(q)] with K_t = K + K_constraints, the
@@ -296,7 +298,7 @@ def static_step(evaluation, constraint_residual, position_jacobian):
     least-squares sense, so that nothing moves along a direction that nothing holds (a free rotation).
     """
     e = evaluation
-    rhs = np.concatenate([e.forces - e.G.T @ e.multipliers, -np.asarray(constraint_residual, dtype=float)])
+    rhs = np.concatenate([e.forces - e.G.T @ e.multipliers, -e.constraint_residual])
     return _least_squares(_saddle_point(e.K + e.K_constraints, e.G.T, position_jacobian), rhs)[: len(e.forces)]
 
 

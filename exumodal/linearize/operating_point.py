@@ -86,20 +86,17 @@ def _given_point(model, at):
     )
 
 
-def consistent(model, point):
-    """``point`` if its constraints hold (position level, to :data:`CONSTRAINT_TOLERANCE` of the model's length scale),
-    else raise a :class:`ModelError` naming the constraint with the largest residual.
+def consistent(model, evaluation):
+    """Raise a :class:`ModelError` naming the constraint with the largest residual where the evaluation's point violates
+    its constraints (position level, beyond :data:`CONSTRAINT_TOLERANCE` of the model's length scale).
 
     A violated joint has no linearization: the equations would be projected onto
     a constraint manifold the state is not on.
     """
-    if not model.info.n_constraints:
-        return point
-    with model.session(point):
-        residual = np.abs(model.constraint_residual())
-    worst = int(np.argmax(residual))
-    if residual[worst] <= CONSTRAINT_TOLERANCE * model.info.length:
-        return point
+    residual = np.abs(evaluation.constraint_residual)
+    worst = int(np.argmax(residual)) if residual.size else 0
+    if not residual.size or residual[worst] <= CONSTRAINT_TOLERANCE * model.info.length:
+        return
     owners = {ae: "an Euler-parameter node's unit norm" for ae, _, _ in model.euler_parameter_nodes}
     for number in model.constraint_objects:
         owners.update((int(ae), f"constraint object {number} ({model.object(number)['name']})") for ae in model.object_equations(number))
@@ -134,24 +131,23 @@ def static_equilibrium(model, backend, settings=None):
     def at(q):
         point = OperatingPoint(q, np.zeros_like(velocities), time, first_order, origin="static")
         evaluation = evaluate(model, point, backend, check_loads=False)
-        with model.session(point, sparse=backend.sparse):
-            residual = model.constraint_residual()
         # balanced, and on the constraints (a Newton step along a curved one leaves it to second order)
         balanced = is_equilibrium(equilibrium_residuals(evaluation, model.info.length))
-        return point, evaluation, residual, balanced and np.abs(residual).max(initial=0.0) <= EQUILIBRIUM_TOLERANCE * model.info.length
+        on_constraints = np.abs(evaluation.constraint_residual).max(initial=0.0) <= EQUILIBRIUM_TOLERANCE * model.info.length
+        return point, evaluation, balanced and on_constraints
 
-    point, evaluation, residual, done = at(coordinates)
+    point, evaluation, done = at(coordinates)
     exudyn_failed = None
     if not done:
         try:
-            point, evaluation, residual, done = at(model.solve_static(settings, point))
+            point, evaluation, done = at(model.solve_static(settings, point))
         except ModelError as error:
             exudyn_failed = error
     for _ in range(_NEWTON_ITERATIONS):
         if done:
             return Located(point, evaluation)
-        step = static_step(evaluation, residual, model.info.by_coordinates(evaluation.G, point.coordinates))
-        point, evaluation, residual, done = at(point.coordinates + step)
+        step = static_step(evaluation, model.info.by_coordinates(evaluation.G, point.coordinates))
+        point, evaluation, done = at(point.coordinates + step)
     if done:
         return Located(point, evaluation)
     unbalanced = equilibrium_residuals(evaluation, model.info.length)[0]
@@ -159,7 +155,7 @@ def static_equilibrium(model, backend, settings=None):
         f"{model.owner}: no static equilibrium found: "
         + (f"{exudyn_failed}; " if exudyn_failed is not None else "")
         + f"after {_NEWTON_ITERATIONS} Newton steps from {'the initial state' if exudyn_failed is not None else 'its solution'} "
-        f"the unbalanced force is {unbalanced:.1e} and the constraints' residual {np.abs(residual).max(initial=0.0):.1e} m (an "
+        f"the unbalanced force is {unbalanced:.1e} and the constraints' residual {np.abs(evaluation.constraint_residual).max(initial=0.0):.1e} m (an "
         f"equilibrium has < {EQUILIBRIUM_TOLERANCE:g} of the force scale and of the model's size); pass static_settings= "
         "(load steps, staticSolver.newton tolerances) or start the model nearer its equilibrium"
     )
