@@ -50,6 +50,8 @@ EXIT_CODES = {
 _RRD_MAGIC = (b"RRF2", b"RRF1", b"RRF0")
 #: a --param range of exumodal sweep: START:STOP:COUNT, COUNT values from START to STOP
 _RANGE = re.compile(r"([^:]+):([^:]+):([^:]+)")
+#: what verify's agreement asks beside the tolerances
+_AGREEMENT = "every mode the transient can show predicted and seen"
 #: the tracked modes a sweep's text output shows per point (--json has all)
 _SHOWN_MODES = 8
 #: advice in library warnings that names library arguments -> the command line's options for it
@@ -337,9 +339,11 @@ def _verify(arguments, out):
         )
     else:
         print(f"{run.modal.table()}\n\n{run.table()}", file=out)
-        print(f"agree: {tolerances}" if run.agrees else f"DISAGREEMENT: see the rows (agreement is {tolerances}, every mode predicted and seen)", file=out)
+        unchecked = len(run.unchecked)
+        note = f"; {unchecked} mode{'s' * (unchecked != 1)} not checked (see {'their rows' if unchecked != 1 else 'its row'})" if unchecked else ""
+        print(f"agree: {tolerances}{note}" if run.agrees else f"DISAGREEMENT: see the rows (agreement is {tolerances}, {_AGREEMENT})", file=out)
     if not run.agrees:
-        print(f"exumodal: verify: modal and transient modes disagree (agreement is {tolerances}, every mode predicted and seen)", file=sys.stderr)
+        print(f"exumodal: verify: modal and transient modes disagree (agreement is {tolerances}, {_AGREEMENT})", file=sys.stderr)
         return 1
     return 0
 

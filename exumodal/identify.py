@@ -33,9 +33,22 @@ _POSITIONS = 500
 _COLUMNS = 100
 # the fewest samples identify_modes accepts in its window
 _MIN_SAMPLES = 16
+# the noise floor lies below the first drop of the singular values by this factor; the model order counts those
+# above this factor times the floor
+_GAP = 10.0
+# a pole is kept where the next this many model orders find it again ...
+_STABLE_ORDERS = 4
+# ... within this much of |log z| (seen: poles of the data move by 1e-10 to 5e-6 between orders, 2e-3 with a window
+# of 1.3 periods; poles of noise by 2e-3 to 1e-1, and those that move less stay below the noise floor)
+_STABILITY = 1e-2
+# a pole is kept where leaving it out leaves more than this times the noise unexplained (seen: the last pole of a
+# cancelling cluster of noise 1.7, an integrator's Nyquist root 1.5 to 4.9, weak harmonics of the data 5.1 and more)
+_NEEDED = 2.0
+# identify_modes warns where the modes it keeps leave more than this of the signals unexplained (the residual)
+_EXPLAINED = 1e-2
 #: how identify_modes' AccuracyWarning on an undetermined model order ends: the advice in terms of its own
 #: arguments; a caller that does not offer them (verify, the command line) can replace it with its own
-ORDER_ADVICE = "identify_modes takes order= (the number of poles) or a larger rtol"
+ORDER_ADVICE = "identify_modes takes t_start= (a later start), order= (the number of poles), decimation= or a larger rtol"
 
 
 @dataclass(frozen=True)
@@ -63,12 +76,17 @@ class IdentifiedModes(Frequencies):
         ||signals - model|| / ||signals - offsets|| over the window (Frobenius
         norms): near round-off the modes (and constant offsets) explain the
         data; a large value means a mode or a load change is missing.
+    order : int
+        The model order: the number of poles of the pencil, given or chosen
+        from the singular values, before poles that are not stable across
+        orders or below the noise floor are left out.
     """
 
     eigenvalues: np.ndarray
     amplitudes: np.ndarray
     singular_values: np.ndarray
     residual: float
+    order: int = 0
 
 
 def _real_array(owner, name, value, ndims):
@@ -235,6 +253,23 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
     decimated sample) later, the poles are not aliased by the decimation,
     and the pairs keep two poles with equal z^decimation apart.
 
+    Without a given ``order`` the poles of the data are told from those of
+    its noise (the transient's Newton tolerance, the integrator's own
+    roots, the part of a nonlinear motion no set of modes explains):
+
+    1. the model order counts the singular values above ``rtol`` and above
+       10 times the noise floor: the median of those below their first drop
+       by a factor of 10 or more;
+    2. a pole is kept where each of the next 4 model orders finds it again,
+       within 1e-2 of |log z| (a pole of the noise moves as the pencil takes
+       in more of the noise);
+    3. and where leaving it out (with its conjugate, fitting the rest again)
+       leaves more than twice the noise unexplained: the misfit of the poles
+       of step 2 (cancelling clusters of noise poles go one by one).
+
+    A mode the signals hold below the noise floor is then not reported; nor
+    is one the step hardly resolves where its singular values are noise.
+
     Parameters
     ----------
     time : array_like
@@ -244,8 +279,9 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
         stacked as given: give them comparable magnitudes (e.g. all
         velocities, in one unit).
     order : int, optional
-        Number of poles (2 per oscillatory mode, 1 per real mode). Default:
-        the number of singular values of P above ``rtol`` times the largest.
+        Number of poles (2 per oscillatory mode, 1 per real mode), all of
+        them reported. Default: chosen from the data, the poles of the noise
+        left out (see above).
     t_start, t_end : float, optional
         The window [s]; it must be a free response (loads constant in it).
         Default: the part of the record where the change of the signals per
@@ -266,6 +302,15 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
     Returns
     -------
     IdentifiedModes
+
+    Warns
+    -----
+    AccuracyWarning
+        Where the singular values never drop by 10 (noise-like data: the
+        order is not determined) and where the modes kept leave more than
+        1e-2 of the signals unexplained (a load change in the window, a
+        motion too large for one set of modes, or modes faster than the
+        decimation resolves beside slow ones).
 
     Notes
     -----
@@ -316,30 +361,26 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
     P, Q = P - P.mean(axis=1, keepdims=True), Q - Q.mean(axis=1, keepdims=True)  # no offsets
 
     U, s, Vh = np.linalg.svd(P, full_matrices=False)
+    grid = (step * np.arange((len(y) - 2) // step + 1)[:, None] + pairs).ravel()  # the lag pairs: where the fit is made
     if order is None:
-        order = int(np.sum(s > rtol * s[0]))
-        if order == len(s) - 1:  # centring the rows makes P singular
+        order = _order_above_noise(owner, s, rtol)
+        poles = _poles(U, s, Vh, Q, order)
+        # the poles of the data: they stay when the pencil takes in more of the noise, and explain more than the noise
+        poles = _needed(grid, y, poles[_is_stable(U, s, Vh, Q, order, poles, floor=1.0 / (len(y) - 1))])
+        coefficients, residual, _, _ = _fit(grid, y, poles)
+        if residual > _EXPLAINED:
             warnings.warn(
-                f"{owner}: all {order} nonzero singular values are above rtol={rtol}: the data are noisier "
-                "than rtol, change their load inside the window or hold more poles than the Hankel matrix "
-                f"resolves (modes the step hardly resolves); {ORDER_ADVICE}",
+                f"{owner}: the {np.sum(poles.imag >= 0)} modes identified explain the signals to {residual:.1e} only "
+                "(residual): a load change inside the window, a motion too large for one set of modes, or modes "
+                f"faster than the decimation ({step} samples) resolves beside slow ones; {ORDER_ADVICE}",
                 AccuracyWarning,
                 stacklevel=2,
             )
     elif positive_integer(owner, "order", order) >= len(s):
         raise ParameterError(f"{owner}: order must be < {len(s)} (columns of the Hankel matrix), got {order}")
-    poles = np.linalg.eigvals(U[:, :order].T @ Q @ Vh[:order].T / s[:order])
-
-    # amplitudes and offsets: least squares of the signals on the poles, at the lag pairs;
-    # a growing pole's column is scaled to 1 at its largest, so that a spurious one cannot overflow
-    grid = (step * np.arange((len(y) - 2) // step + 1)[:, None] + pairs).ravel()
-    exponents = np.outer(grid, np.log(poles.astype(complex)))
-    growth = np.maximum(exponents.real.max(axis=0), 0.0)
-    basis = np.column_stack([np.ones(len(grid)), np.exp(exponents - growth)])
-    coefficients = np.linalg.lstsq(basis, y[grid], rcond=None)[0]
-    misfit = np.linalg.norm(basis @ coefficients - y[grid])
-    residual = misfit / np.linalg.norm(y[grid] - coefficients[0].real)
-    coefficients = coefficients[1:] * np.exp(-growth)[:, None]
+    else:
+        poles = _poles(U, s, Vh, Q, order)
+        coefficients, residual, _, _ = _fit(grid, y, poles)
 
     keep = poles.imag >= 0.0  # one per conjugate pair; real poles have imag exactly 0 (real pencil)
     eigenvalues = np.log(poles[keep].astype(complex)) / h
@@ -350,4 +391,99 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
         amplitudes=amplitudes[index],
         singular_values=s / s[0],
         residual=float(residual),
+        order=int(order),
     )
+
+
+def _poles(U, s, Vh, Q, order):
+    """The sampled poles z of the pencil reduced to the first ``order`` singular vectors."""
+    return np.linalg.eigvals(U[:, :order].T @ Q @ Vh[:order].T / s[:order])
+
+
+def _order_above_noise(owner, s, rtol):
+    """The model order: the number of singular values above ``rtol`` and above :data:`_GAP` times the noise floor.
+
+    The noise floor is the median of the singular values below their first
+    drop by :data:`_GAP` or more (above it the strongest modes; below it
+    weaker ones, then noise, which most of them are: a transient's Newton
+    tolerance leaves noise of 1e-9 to 1e-5 of the signal, more than rtol's
+    round-off, and often a further drop deep in the noise). Weak content
+    above the floor (a nonlinear harmonic, a mode's amplitude-dependent
+    satellite) stays in the model: leaving it out would bias the strong
+    poles. Without such a drop (noise-like data all the way down, or no
+    free response) the floor is the median of all, with an AccuracyWarning.
+    The order leaves room for the stability test's higher orders.
+    """
+    meaningful = len(s) - 1  # centring the rows makes the last singular value round-off
+    drops = np.flatnonzero(s[: meaningful - 1] >= _GAP * s[1:meaningful])
+    below = int(drops[0]) + 1 if len(drops) else 0
+    if not len(drops):
+        warnings.warn(
+            f"{owner}: none of the {meaningful} nonzero singular values drops by {_GAP:g} below the one before: the "
+            "data are noise-like all the way, change their load inside the window or hold more poles than the Hankel "
+            f"matrix resolves (modes the step hardly resolves); {ORDER_ADVICE}",
+            AccuracyWarning,
+            stacklevel=3,
+        )
+    floor = np.median(s[below:meaningful])
+    count = int(np.sum(s[:meaningful] > max(rtol * s[0], _GAP * floor)))
+    return max(1, min(count, meaningful - _STABLE_ORDERS))
+
+
+def _is_stable(U, s, Vh, Q, order, poles, floor):
+    """Per pole of ``order``: whether each of the next :data:`_STABLE_ORDERS` orders (where the matrix has them) finds it again.
+
+    A pole of the data stays where it is when the pencil takes in more
+    singular vectors (noise); a pole of the noise moves. "Again" is within
+    :data:`_STABILITY` of max(|log z|, ``floor``) in log z = lambda h;
+    ``floor`` (h / the window) keeps near-zero poles from needing a
+    tighter match than the window resolves.
+    """
+    logs = np.log(poles.astype(complex))
+    tolerance = _STABILITY * np.maximum(np.abs(logs), floor)
+    stable = np.ones(len(poles), dtype=bool)
+    for other in range(order + 1, min(order + _STABLE_ORDERS, len(s) - 2) + 1):
+        again = np.log(_poles(U, s, Vh, Q, other).astype(complex))
+        stable &= np.min(np.abs(logs[:, None] - again[None, :]), axis=1) <= tolerance
+    return stable
+
+
+def _needed(grid, y, poles):
+    """The poles without those the signals do not need: leaving one out (with its conjugate) and fitting the rest
+    again adds less to the squared misfit than the squared misfit of all ``poles`` (the noise they leave).
+
+    Tried from the weakest share on, each against the poles kept so far: a
+    cluster of noise poles whose large terms cancel each other goes one by
+    one, where a pole of the data (a weak harmonic too) explains more than
+    the noise and stays.
+    """
+    _, _, shares, noise = _fit(grid, y, poles)
+    misfit = noise
+    for pole in poles[np.argsort(shares)]:
+        if pole.imag < 0.0:  # a conjugate goes with its upper pole
+            continue
+        rest = poles[(poles != pole) & (poles != np.conj(pole))]
+        without = _fit(grid, y, rest)[3]
+        if without**2 - misfit**2 < (_NEEDED * noise) ** 2:
+            poles, misfit = rest, without
+    return poles
+
+
+def _fit(grid, y, poles):
+    """Least squares of the signals at ``grid`` on constant offsets and the poles.
+
+    Returns the poles' coefficients (one row per pole, at the window's
+    start), the residual ||misfit|| / ||signals - offsets||, each pole's
+    share of the signals (the Frobenius norm of its term over the grid) and
+    the misfit's Frobenius norm: with all poles of the model order in, the
+    noise; a pole whose share is below it is not told apart from noise. A growing pole's column is scaled to 1
+    at its largest, so that a spurious one cannot overflow.
+    """
+    exponents = np.outer(grid, np.log(poles.astype(complex)))
+    growth = np.maximum(exponents.real.max(axis=0), 0.0)
+    basis = np.column_stack([np.ones(len(grid)), np.exp(exponents - growth)])
+    coefficients = np.linalg.lstsq(basis, y[grid], rcond=None)[0]
+    misfit = np.linalg.norm(basis @ coefficients - y[grid])
+    residual = misfit / np.linalg.norm(y[grid] - coefficients[0].real)
+    shares = np.linalg.norm(basis[:, 1:], axis=0) * np.linalg.norm(coefficients[1:], axis=1)
+    return coefficients[1:] * np.exp(-growth)[:, None], residual, shares, misfit

@@ -1,8 +1,10 @@
 """Modal prediction against the transient of the same model: two independent routes to the modes."""
 
 from dataclasses import dataclass
+import itertools
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 
 from .eigen import solve_modes
@@ -24,6 +26,12 @@ _DRIFT = 0.1
 FREQUENCY_TOLERANCE = 1e-3
 #: Verification.agrees: the largest difference of the damping ratios of modal and transient
 DAMPING_TOLERANCE = 1e-3
+# a mode with |lambda| h above this is not resolved by the step to FREQUENCY_TOLERANCE: (omega h)^2 / 12 exceeds it
+_RESOLVED = np.sqrt(12.0 * FREQUENCY_TOLERANCE)
+# a mode the transient only shows within this (relative) of a sum of two or three of its modes is their harmonic ...
+_HARMONIC = 1e-2
+# ... if weaker than this fraction of the weakest of them (the nonlinear terms of a small motion are of its square)
+_HARMONIC_AMPLITUDE = 0.1
 
 
 #: the reason of a predicted mode the transient does not excite (its verdict), see :func:`modal_excitation`
@@ -36,15 +44,20 @@ class ModeComparison:
 
     ``modal`` is None for a mode the transient shows that the modal solve
     does not predict (``mode`` is then None too), ``identified`` None for a
-    predicted mode the transient does not show; ``reason`` then says why
-    where it is known: not excited by the transient's state at the start of
-    the window, or too slow for the window.
+    predicted mode the transient does not show. ``reason`` says why a
+    transient cannot check a predicted mode, where it is known: not excited
+    by the transient's state at the start of the window, too slow for the
+    window, or too fast for the step (the integrator's own frequency error
+    above :data:`FREQUENCY_TOLERANCE`). ``harmonic_of`` names the modes
+    (numbers) whose sum a transient-only mode is: a harmonic, or a
+    combination tone, made by the model's nonlinearity.
     """
 
     mode: int | None
     modal: complex | None
     identified: complex | None
     reason: str | None = None
+    harmonic_of: tuple | None = None
 
     @property
     def frequency_error(self):
@@ -75,13 +88,30 @@ class ModeComparison:
         return abs(self.frequency_error) <= FREQUENCY_TOLERANCE and abs(self.damping_error) <= DAMPING_TOLERANCE
 
     @property
+    def is_failure(self):
+        """True where the transient contradicts the modal solve.
+
+        A pair that differs, a predicted mode the transient should show but
+        does not, a mode the transient shows that is neither predicted nor a
+        harmonic of predicted ones. Not a row with a ``reason`` (a mode this
+        transient cannot check) nor a harmonic.
+        """
+        if self.harmonic_of is not None or self.reason is not None:
+            return False
+        return not self.agrees
+
+    @property
     def verdict(self):
         """What the comparison says, in words."""
+        if self.harmonic_of is not None:
+            return f"harmonic of modes {' + '.join(map(str, self.harmonic_of))} (the model's nonlinearity)"
         if self.modal is None:
             return "UNPREDICTED: in the transient only"
-        if self.identified is None:
-            return f"MISSING: {self.reason or 'not in the transient'}"
-        return "agrees" if self.agrees else "DIFFERS"
+        if self.agrees:
+            return "agrees"
+        if self.reason is not None:
+            return self.reason
+        return "MISSING: not in the transient" if self.identified is None else "DIFFERS"
 
 
 @dataclass(frozen=True)
@@ -124,15 +154,22 @@ class Verification:
 
     @property
     def agrees(self):
-        """True if the transient confirms the modal solve: every comparison agrees.
+        """True if the transient confirms the modal solve: a pair agrees and no comparison is a failure.
 
-        Every predicted mode was identified from the transient, every mode the
-        transient shows was predicted, and each pair is within
-        :data:`FREQUENCY_TOLERANCE` and :data:`DAMPING_TOLERANCE`. With
-        nothing compared, nothing is confirmed: nor is a mode the transient
-        does not excite (its row says so).
+        Every predicted mode the transient can show was identified from it,
+        every mode the transient shows was predicted (or is a harmonic of
+        predicted ones), and each pair is within :data:`FREQUENCY_TOLERANCE`
+        and :data:`DAMPING_TOLERANCE`. With nothing compared, nothing is
+        confirmed. The modes this transient cannot check (not excited, too
+        slow for the window, too fast for the step) are not failures; they
+        are in :attr:`unchecked`.
         """
-        return bool(self.comparisons) and all(c.agrees for c in self.comparisons)
+        return any(c.agrees for c in self.comparisons) and not any(c.is_failure for c in self.comparisons)
+
+    @property
+    def unchecked(self):
+        """The predicted modes' comparisons this transient cannot check, each with its reason."""
+        return tuple(c for c in self.comparisons if c.reason is not None and not c.agrees)
 
     def table(self):
         """Return the comparison as a text table: one row per pair, predicted-only and transient-only mode."""
@@ -156,26 +193,42 @@ class Verification:
 
 
 def _shown_modes(identified, step, window):
-    """The identified modes above round-off, below half the Nyquist frequency (not the integrator's own root) and not drifts."""
+    """The identified modes above round-off, below half the Nyquist frequency (not the integrator's own root) and not
+    drifts: their eigenvalues and amplitudes (largest over the channels, relative to the largest mode's)."""
     if not len(identified):
-        return np.zeros(0, dtype=complex)
-    amplitude = identified.amplitudes.max(axis=1)
+        return np.zeros(0, dtype=complex), np.zeros(0)
+    amplitude = identified.amplitudes.max(axis=1) / identified.amplitudes.max()
     keep = (
-        (amplitude >= _EXCITED * amplitude.max())
+        (amplitude >= _EXCITED)
         & (identified.damped_frequencies < np.pi / (2 * step))
         & (np.abs(identified.eigenvalues) * window >= _DRIFT)
     )
-    return identified.eigenvalues[keep]
+    return identified.eigenvalues[keep], amplitude[keep]
 
 
-def modal_excitation(modal, deviation, velocities, channels):
-    """Per mode, its velocity amplitude in ``channels`` at a state, relative to the largest mode's.
+def independent_channels(lin):
+    """Weights (model coordinates x channels) of the velocities along the motions the constraints allow.
+
+    The channels are the velocities of the linearization's coordinates
+    (``to_model``'s pseudo-inverse of the model's) along an orthonormal basis
+    of the null space of the constraint Jacobian. A constrained model's
+    other velocities depend on these; at an amplitude a they add the
+    constraints' curvature, harmonics of relative size a, to the signals.
+    """
+    jacobian, to_model = np.asarray(lin.constraint_jacobian), np.asarray(lin.to_model)
+    free = scipy.linalg.null_space(jacobian) if len(jacobian) else np.eye(to_model.shape[1])
+    return np.linalg.pinv(to_model).T @ free
+
+
+def modal_excitation(modal, deviation, velocities, weights):
+    """Per mode, its velocity amplitude in the channels at a state, relative to the largest mode's.
 
     The state (``deviation`` of the coordinates from the operating point and
     the ``velocities``, in the model's coordinates) is written as a sum of
     the modes' states c_k [phi_k; lambda_k phi_k] (with the conjugates of
-    complex modes; least squares); mode k then moves the channels' velocities
-    with amplitude |c_k lambda_k| ||phi_k|| (twice that for a pair).
+    complex modes; least squares); mode k then moves the channels (the
+    velocities times ``weights``, model coordinates x channels) with
+    amplitude |c_k lambda_k| ||weights^T phi_k|| (twice that for a pair).
     """
     columns, owners = [], []
     for k, (value, shape) in enumerate(zip(modal.eigenvalues, modal.shapes.T)):
@@ -188,7 +241,7 @@ def modal_excitation(modal, deviation, velocities, channels):
     c = np.linalg.lstsq(np.array(columns).T, np.concatenate([deviation, velocities]).astype(complex), rcond=None)[0]
     amplitude = np.zeros(len(modal))
     for coefficient, k in zip(c, owners):
-        amplitude[k] += abs(coefficient * modal.eigenvalues[k]) * np.linalg.norm(modal.shapes[channels, k])
+        amplitude[k] += abs(coefficient * modal.eigenvalues[k]) * np.linalg.norm(weights.T @ modal.shapes[:, k])
     largest = amplitude.max()
     return amplitude / largest if largest > 0 else amplitude
 
@@ -204,7 +257,9 @@ def compare(modal, identified, step, window, excitation=None):
         Modes identified from the transient.
     step : float
         The transient's time step [s]: modes faster than pi / (2 step) are the
-        integrator's business, not compared.
+        integrator's business, not compared; a predicted mode with
+        |lambda| step > sqrt(12 FREQUENCY_TOLERANCE) is too fast for the step
+        to check (the trapezoidal rule's frequency error (omega h)^2 / 12).
     window : float
         Length of the identification window [s]: a pole that changes by less
         than a tenth over it is a drift (a free body's motion), not a mode.
@@ -218,35 +273,66 @@ def compare(modal, identified, step, window, excitation=None):
     tuple of ModeComparison
         Modal and identified modes paired by an assignment of least relative
         distance |lambda_identified - lambda_modal| / |lambda_modal|; pairs
-        more than 10 % apart are two modes, each reported alone. Sorted by
-        frequency.
+        more than 10 % apart are two modes, each reported alone. A
+        transient-only mode within 1e-2 of the sum of two or three paired
+        modes (or their conjugates), and weaker than a tenth of the weakest
+        of them, is their harmonic. Sorted by frequency.
     """
     predicted = [(number, complex(value)) for number, (value, kind) in enumerate(zip(modal.eigenvalues, modal.kinds), start=1)
                  if kind != "rigid" and abs(value) < np.pi / (2 * step)]
-    shown = [complex(value) for value in _shown_modes(identified, step, window)]
+    shown, amplitudes = _shown_modes(identified, step, window)
     pairs = []
-    if predicted and shown:
+    if predicted and len(shown):
         values = np.array([value for _, value in predicted])
-        distance = np.abs(np.array(shown)[None, :] - values[:, None]) / np.abs(values)[:, None]
+        distance = np.abs(shown[None, :] - values[:, None]) / np.abs(values)[:, None]
         pairs = [(i, j) for i, j in zip(*scipy.optimize.linear_sum_assignment(distance)) if distance[i, j] <= _PAIRING]
     paired_modal, paired_shown = {i for i, _ in pairs}, {j for _, j in pairs}
-    comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=shown[j]) for i, j in pairs]
+    fast = lambda value: _too_fast(value, step)  # noqa: E731
+    comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=complex(shown[j]), reason=fast(predicted[i][1])) for i, j in pairs]
     comparisons += [
-        ModeComparison(mode=number, modal=value, identified=None, reason=_missing_reason(value, window, None if excitation is None else excitation[number - 1]))
+        ModeComparison(mode=number, modal=value, identified=None, reason=_missing_reason(value, step, window, None if excitation is None else excitation[number - 1]))
         for i, (number, value) in enumerate(predicted)
         if i not in paired_modal
     ]
-    comparisons += [ModeComparison(mode=None, modal=None, identified=value) for j, value in enumerate(shown) if j not in paired_shown]
+    fundamentals = [(predicted[i][0], shown[j], amplitudes[j]) for i, j in pairs]
+    comparisons += [
+        ModeComparison(mode=None, modal=None, identified=complex(value), harmonic_of=_harmonic_of(value, amplitudes[j], fundamentals))
+        for j, value in enumerate(shown)
+        if j not in paired_shown
+    ]
     return tuple(sorted(comparisons, key=lambda c: abs(c.modal if c.modal is not None else c.identified)))
 
 
-def _missing_reason(value, window, excitation):
+def _harmonic_of(value, amplitude, fundamentals):
+    """The mode numbers of two or three ``fundamentals`` (number, identified eigenvalue, amplitude) whose sum is ``value``
+    within :data:`_HARMONIC`, each stronger than ``amplitude`` / :data:`_HARMONIC_AMPLITUDE`; None if there are none."""
+    terms = [(number, v, a) for number, eigenvalue, a in fundamentals for v in (eigenvalue, np.conj(eigenvalue))]
+    for size in (2, 3):
+        for combination in itertools.combinations_with_replacement(terms, size):
+            total = sum(v for _, v, _ in combination)
+            if total.imag < 0:
+                total = np.conj(total)
+            weakest = min(a for _, _, a in combination)
+            if abs(value - total) <= _HARMONIC * abs(total) and amplitude <= _HARMONIC_AMPLITUDE * weakest:
+                return tuple(sorted(number for number, _, _ in combination))
+    return None
+
+
+def _too_fast(value, step):
+    """Why the step cannot check a mode this fast, or None."""
+    if abs(value) * step <= _RESOLVED:
+        return None
+    error = (abs(value) * step) ** 2 / 12.0
+    return f"too fast for the step: the integrator's own frequency error (omega h)^2 / 12 = {error:.1e} exceeds {FREQUENCY_TOLERANCE:g}"
+
+
+def _missing_reason(value, step, window, excitation):
     """Why a predicted mode may be missing from the transient, where that is known."""
     if excitation is not None and excitation < _EXCITED:
         return f"{NOT_EXCITED}: its amplitude at the window's start is {excitation:.1e} of the largest mode's"
     if abs(value) * window < _DRIFT:
         return f"too slow for the window: |lambda| T = {abs(value) * window:.2g} < {_DRIFT:g} (a longer run shows it)"
-    return None
+    return _too_fast(value, step)
 
 
 def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at=None, t_start=None, channels=None, rotation_frame=None, **simulate_kwargs):
@@ -274,9 +360,11 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
     t_start : float, optional
         Start of the window used for identification [s]; default the start.
     channels : sequence of CoordinateLabel or str, optional
-        The coordinates whose velocities are identified; default all. Leave
-        out coordinates dominated by modes the step does not resolve (e.g. a
-        beam's axial coordinates).
+        The coordinates whose velocities are identified. Default: the
+        independent velocities, along the motions the constraints allow
+        (:func:`independent_channels`; all velocities where the transient
+        does not record every coordinate). Leave out coordinates dominated
+        by modes the step does not resolve (e.g. a beam's axial coordinates).
     rotation_frame : str, optional
         The frame of 3-D rigid bodies' increments; see :func:`exumodal.linearize`.
     **simulate_kwargs
@@ -302,18 +390,24 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
     history = simulate(mbs, t_end, step, rrd=rrd, recording=recording, entity=entity, **simulate_kwargs)
     if not np.any(history.velocities):
         raise ModelError("verify: the transient stays at rest (no load, no initial velocity): it shows no modes")
-    columns = slice(None) if channels is None else [history.column(label) for label in channels]
-    identified = identify_modes(history.time, history.velocities[:, columns], t_start=t_start)
+    recorded = len(lin.coordinates) == history.coordinates.shape[1]  # first-order controller states are not recorded
+    if channels is not None:
+        weights = np.eye(len(history.labels))[:, [history.column(label) for label in channels]]
+    elif recorded:
+        weights = independent_channels(lin)
+    else:
+        weights = np.eye(len(history.labels))
+    signals = history.velocities @ weights
+    identified = identify_modes(history.time, signals, t_start=t_start)
+    window = slice(None) if t_start is None else history.time >= t_start
     period = None
     if len(modal) == 1 and modal.eigenvalues[0].imag != 0:  # one oscillating mode: the reference's method applies
-        strongest = np.argmax(np.abs(history.velocities[:, columns]).max(axis=0))
-        window = slice(None) if t_start is None else history.time >= t_start
-        period = zero_crossing_period(history.time[window], history.velocities[window][:, columns][:, strongest])
-    window = history.time[-1] - (history.time[0] if t_start is None else t_start)
+        strongest = np.argmax(np.abs(signals).max(axis=0))
+        period = zero_crossing_period(history.time[window], signals[window][:, strongest])
+    length = history.time[-1] - (history.time[0] if t_start is None else t_start)
     start = 0 if t_start is None else int(np.searchsorted(history.time, t_start))
-    channel_columns = np.arange(len(history.labels))[columns]
     excitation = None  # unknown where the transient does not record every coordinate (first-order ones)
-    if len(lin.coordinates) == history.coordinates.shape[1]:
-        excitation = modal_excitation(modal, history.coordinates[start] - lin.coordinates, history.velocities[start] - lin.velocities, channel_columns)
-    comparisons = compare(modal, identified, step, window, excitation)
+    if recorded:
+        excitation = modal_excitation(modal, history.coordinates[start] - lin.coordinates, history.velocities[start] - lin.velocities, weights)
+    comparisons = compare(modal, identified, step, length, excitation)
     return Verification(modal=modal, identified=identified, history=history, comparisons=comparisons, period=period)

@@ -156,24 +156,27 @@ def test_verify_agrees_exit_0(tmp_path):
     assert rrd_verifies(tmp_path / "two.rrd") and report["rrd"] == "two.rrd"
 
 
-def test_verify_disagreement_exit_1(tmp_path):
-    """At h = 0.01 s the trapezoidal rule's frequency error of mode 2 (omega h = 0.13) is 1.4e-3: above the 1e-3 agreement."""
+def test_verify_a_mode_too_fast_for_the_step_is_not_checked(tmp_path):
+    """At h = 0.01 s the trapezoidal rule's frequency error of mode 2 (omega h = 0.13) is 1.4e-3, above the 1e-3
+    agreement: the step cannot check that mode, its row says so, and it is no failure (exit 0, issue 21); its
+    difference is still reported, the trapezoidal rule's own (the Cayley image of lambda) to 1e-4."""
     done = run("verify", TWO_MASS, "--t-end", "20", "--step", "0.01", "--json", cwd=tmp_path)
-    assert done.returncode == 1, done.stderr
+    assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
-    assert report["agrees"] is False and report["frequency_tolerance"] == 1e-3
+    assert report["agrees"] is True and report["frequency_tolerance"] == 1e-3
     expected, _ = two_mass_eigenvalues()
     transient = trapezoidal(expected, 0.01)
     assert_allclose([mode["frequency_error"] for mode in report["modes"]], transient.imag / expected.imag - 1, rtol=1e-4)
     assert abs(report["modes"][1]["frequency_error"]) > 1e-3 > abs(report["modes"][0]["frequency_error"])
-    assert done.stderr.startswith("exumodal: verify: modal and transient modes disagree (agreement is f_d within 0.001")
-    assert len(done.stderr.splitlines()) == 1
+    assert report["modes"][0]["verdict"] == "agrees"
+    assert report["modes"][1]["verdict"] == "too fast for the step: the integrator's own frequency error (omega h)^2 / 12 = 1.4e-03 exceeds 0.001"
     text = run("verify", TWO_MASS, "--t-end", "20", "--step", "0.01", cwd=tmp_path)
-    assert text.returncode == 1 and "\nDISAGREEMENT: see the rows" in text.stdout
+    assert text.returncode == 0 and "\nagree: f_d within 0.001 (relative), zeta within 0.001; 1 mode not checked (see its row)" in text.stdout
 
 
-def test_verify_a_mode_the_transient_does_not_excite_is_not_confirmed(tmp_path):
-    """Two uncoupled masses on springs (sqrt(100) and sqrt(400) rad/s); only the first is pushed: the second mode is not seen."""
+def test_verify_a_mode_the_transient_does_not_excite_is_not_checked(tmp_path):
+    """Two uncoupled masses on springs (sqrt(100) and sqrt(400) rad/s); only the first is pushed: the second mode is
+    not seen, says why, and is no failure (exit 0, issue 21: a transient that cannot excite a mode cannot check it)."""
     path = script(
         tmp_path,
         """\
@@ -185,11 +188,11 @@ def test_verify_a_mode_the_transient_does_not_excite_is_not_confirmed(tmp_path):
         """,
     )
     done = run("verify", path, "--t-end", "2", "--json", cwd=tmp_path)
-    assert done.returncode == 1, done.stderr
+    assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert_allclose([mode["modal"][1] for mode in report["modes"]], [10.0, 20.0], rtol=1e-12)
     assert report["modes"][0]["transient"] is not None and report["modes"][1]["transient"] is None
-    assert report["agrees"] is False
+    assert report["modes"][1]["verdict"].startswith("not excited: its amplitude at the window's start is 0.0e+00")
 
 
 # --- 2. every error is one line -------------------------------------------------------------------------------
@@ -454,7 +457,7 @@ def test_verify_t_start_after_a_load_change(tmp_path):
     # load step are modes the modal solve does not predict: verify disagrees
     warning, disagreement = whole.stderr.splitlines()
     assert whole.returncode == 1 and disagreement.startswith("exumodal: verify: modal and transient modes disagree")
-    assert warning.startswith("exumodal: AccuracyWarning: identify_modes: all ")
+    assert warning.startswith("exumodal: AccuracyWarning: identify_modes: the ")
     assert "(--t-start)" in warning and "(--channel)" in warning and "order=" not in warning
     assert ".py:" not in warning and "warnings.warn" not in warning
 
@@ -536,6 +539,7 @@ def test_verify_exposes_a_controller_the_linearization_cannot_see(tmp_path):
     rows = [row.rstrip() for row in table.splitlines()[2:]]
     assert "UNPREDICTED: in the transient only" in table and any(row.endswith("DIFFERS") for row in rows)
     assert not any(row.endswith("agrees") for row in rows)  # no row, whichever mode it pairs
+    assert "\nDISAGREEMENT: see the rows" in done.stdout
     expected, _ = two_mass_eigenvalues()
     for value in expected:  # every mode the transient shows is listed
         assert f"{abs(value.imag) / (2 * math.pi):.3f}" in table

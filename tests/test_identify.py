@@ -10,6 +10,8 @@ observed (stated per test), far below what time integration errors would be.
 
 import math
 
+import re
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -344,23 +346,56 @@ def test_window_and_order_arguments():
     assert len(result) == 1
     assert_allclose(result.eigenvalues, [eigenvalue], rtol=1e-9)
     assert_allclose(result.amplitudes, [[1.0]], rtol=1e-7)
-    with pytest.warns(AccuracyWarning, match="singular values are above rtol"):
+    with pytest.warns(AccuracyWarning, match="modes identified explain the signals to .* only"):
         mixed = identify_modes(t, y, t_end=4.0)  # the load change inside the window: no free response
-    assert mixed.residual > 1e-6
+    assert mixed.residual > 1e-2
 
 
-def test_noisy_data_warn_that_the_order_is_not_determined():
-    """White noise of 1e-6 on a 1 Hz sine, rtol = 1e-10: every singular value is above rtol.
-
-    With order=2 the frequency is off by about noise / (w h sqrt(n / decimation)) = 1e-5
-    (identify_modes, Notes); asserted 1e-4.
-    """
+def test_noisy_data_give_the_order_above_the_noise_floor():
+    """White noise of 1e-6 on a 1 Hz sine, rtol = 1e-10: every singular value is above rtol, but they drop by 1e5 after
+    the sine's two: the order is 2, one mode, no noise poles; its frequency off by about noise / (w h sqrt(n /
+    decimation)) = 1e-5 (identify_modes, Notes), asserted 1e-4. Pure noise: no mode explains it, and that is told."""
     t = samples(2.0)
-    y = np.sin(2.0 * np.pi * t) + 1e-6 * np.random.default_rng(4).standard_normal(len(t))
-    with pytest.warns(AccuracyWarning, match="identify_modes: all 99 nonzero singular values are above rtol"):
-        identify_modes(t, y)
-    result = identify_modes(t, y, order=2)
+    noise = 1e-6 * np.random.default_rng(4).standard_normal(len(t))
+    result = identify_modes(t, np.sin(2.0 * np.pi * t) + noise)
+    assert result.order == 2 and len(result) == 1
     assert_allclose(result.damped_frequencies_hz, [1.0], rtol=1e-4)
+    with pytest.warns(AccuracyWarning) as record:
+        identify_modes(t, noise)
+    messages = [str(warning.message) for warning in record]
+    assert messages[0].startswith("identify_modes: none of the 99 nonzero singular values drops by 10 below the one before")
+    assert re.match(r"identify_modes: the \d+ modes identified explain the signals to (9.\de-01|1.0e\+00) only", messages[1])
+
+
+@pytest.mark.parametrize("noise", [1e-9, 1e-7, 1e-5])
+@pytest.mark.parametrize("n_channels", [1, 6], ids=["1-channel", "6-channels"])
+def test_noise_gives_no_spurious_modes(noise, n_channels):
+    """The four-mode case of the synthetic tests with white noise of 1e-9 to 1e-5 (of amplitudes 0.5 to 1.5): exactly
+    its four modes, no pole fitted to the noise (before the order was chosen above the noise floor and the poles
+    tested across orders, a noise of 1e-9 gave dozens of them), eigenvalues within 1e3 times the noise (seen: 20 to
+    300 times, the strongly damped 17 Hz mode the least accurate)."""
+    eigenvalues = np.array(SYNTHETIC["four-modes"])
+    amplitudes, phases, offsets = random_channels(eigenvalues, n_channels)
+    t = samples(10.0)
+    y = damped_sines(t, eigenvalues, amplitudes, phases, offsets)
+    y += noise * np.random.default_rng(7).standard_normal(y.shape)
+    result = identify_modes(t, y)
+    assert len(result) == 4, result.eigenvalues
+    assert_allclose(result.eigenvalues, eigenvalues, rtol=1e3 * noise)
+
+
+def test_a_nonlinear_harmonic_below_the_noise_is_no_mode():
+    """A 1 Hz sine with a third harmonic of 1e-7 and white noise of 1e-6: the harmonic's share of the signals is below
+    the noise's, so it is not reported (the noise floor test); at 1e-3 it stands out and is: 3 Hz to noise / (its
+    amplitude w h sqrt(n / decimation)) = 5e-3 (identify_modes, Notes; seen 7.7e-3), asserted 2e-2; the sine to 1e-6."""
+    t = samples(5.0)
+    noise = 1e-6 * np.random.default_rng(8).standard_normal(len(t))
+    for harmonic, found in ((1e-7, [1.0]), (1e-3, [1.0, 3.0])):
+        y = np.sin(2.0 * np.pi * t) + harmonic * np.sin(6.0 * np.pi * t) + noise
+        frequencies = identify_modes(t, y).damped_frequencies_hz
+        assert len(frequencies) == len(found)
+        assert_allclose(frequencies[0], 1.0, rtol=1e-6)
+        assert_allclose(frequencies[1:], found[1:], rtol=2e-2)
 
 
 @pytest.mark.parametrize(

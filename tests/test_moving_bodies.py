@@ -482,7 +482,8 @@ def test_verify_linearizes_a_spinning_rotor_at_its_steady_state(mbs):
     assert run.modal.operating_point.origin == "steady"
     verdicts = [comparison.verdict for comparison in run.comparisons]
     assert verdicts.count("agrees") == 2, run.table()
-    assert all(v == "agrees" or v.startswith("MISSING: not excited") for v in verdicts), run.table()
+    assert all(v == "agrees" or v.startswith("not excited") for v in verdicts), run.table()
+    assert run.agrees  # the modes it cannot excite are no failure
 
 
 def rotor_builder(mbs, spin=300.0):

@@ -444,32 +444,22 @@ def test_transient_confirms_the_meshed_mast_modes(mbs):
     frequency and damping ratio (``ModeComparison.agrees``: FREQUENCY_TOLERANCE and DAMPING_TOLERANCE, both 1e-3;
     seen 2.4e-5 and 4.7e-6), at the trapezoidal rule's image of its eigenvalue to 2e-5 (seen 4e-6; a step of 1e-4 s).
 
-    Known limitation (reported separately): the identification also lists one to four modes the modal solve does
-    not have (seen: a real pole at -5.1 1/s and one near 28.7 Hz here, others near 21 and 27 Hz in other runs of
-    2 to 5 s at steps of 1e-4 to 2.5e-4 s, their number changing with the BLAS threads). ``verify`` reports them as
-    UNPREDICTED and therefore does not agree overall. What is checked of them: they are the only rows that do not
-    agree, and they are noise, not motion: amplitudes below 1e-4 of the largest mode's (seen 1.8e-6 and 2.5e-6,
-    just above verify's 1e-6 excitation threshold), where the weakest predicted mode has 3e-3.
+    And nothing else: before issue 21 the identification also listed one to four modes the modal solve does not have
+    (a real pole at -5.1 1/s, others near 21, 27 and 28.7 Hz, their number changing with the run and the BLAS
+    threads), so that verify disagreed. They were noise poles (amplitudes about 2e-6 of the largest mode's, just
+    above verify's excitation threshold, where the weakest predicted mode has 3e-3); the model order above the noise
+    floor and the tests across orders leave them out: verify agrees, with exactly the six predicted rows.
     """
     pointing, step, time_step = (0.3, 0.6), 1e-6, 1e-4
     build(mbs, azimuth=pointing[0], elevation=pointing[1], azimuth_reference=pointing[0] + step, elevation_reference=pointing[1] + step, mast_elements=2)
     result = verify(mbs, 5.0, time_step, at="static")
-    predicted = [comparison for comparison in result.comparisons if comparison.modal is not None]
-    assert len(predicted) == len(result.modal) == 6
-    assert [comparison.mode for comparison in predicted] == [1, 2, 3, 4, 5, 6]
-    for comparison in predicted:
+    assert len(result.comparisons) == len(result.modal) == 6, result.table()
+    assert [comparison.mode for comparison in result.comparisons] == [1, 2, 3, 4, 5, 6]
+    for comparison in result.comparisons:
         assert comparison.is_excited and comparison.identified is not None, result.table()
         assert comparison.agrees and comparison.verdict == "agrees", result.table()
         assert abs(comparison.identified - trapezoidal_image(comparison.modal, time_step)) <= 2e-5 * abs(comparison.modal), result.table()
-    # the known limitation: spurious identified modes, at the level of noise
-    amplitudes = result.identified.amplitudes.max(axis=1)
-    relative = {complex(value): amplitude / amplitudes.max() for value, amplitude in zip(result.identified.eigenvalues, amplitudes)}
-    unpredicted = [comparison for comparison in result.comparisons if comparison.modal is None]
-    assert [comparison for comparison in result.comparisons if not comparison.agrees] == unpredicted, result.table()
-    for comparison in unpredicted:
-        assert comparison.verdict == "UNPREDICTED: in the transient only"
-        assert relative[comparison.identified] < 1e-4, result.table()
-    assert min(relative[comparison.identified] for comparison in predicted) > 1e-3
+    assert result.agrees and not result.unchecked
 
 
 # --------------------------------------------------------------------------

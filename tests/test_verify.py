@@ -273,21 +273,23 @@ def test_integrator_mode_is_identified(mbs):
 
 def test_a_mode_the_start_does_not_excite_is_reported_with_its_reason(mbs):
     """Two PI-held masses, only the first loaded: the second starts at its equilibrium and stays there, so its
-    integrator and oscillation are not excited (amplitude 0 at the start): reported so, and not confirmed."""
+    integrator and oscillation are not excited (amplitude 0 at the start): reported so, and no failure (issue 21): the
+    first mass's modes agree, so the run agrees, with the second's in `unchecked`."""
     pi_controlled_mass(mbs, force=10.0)
     pi_controlled_mass(mbs, force=0.0, kp=20.0, ki=15.0, kd=2.0)
     run = verify(mbs, 10.0)
     unexcited = [c for c in run.comparisons if not c.is_excited]
     assert len(unexcited) == 2 and all(c.identified is None for c in unexcited)
-    assert all(c.verdict.startswith("MISSING: not excited: its amplitude at the window's start is") for c in unexcited)
-    assert all(c.agrees for c in run.comparisons if c.is_excited) and not run.agrees
+    assert all(c.verdict.startswith("not excited: its amplitude at the window's start is") for c in unexcited)
+    assert all(c.agrees for c in run.comparisons if c.is_excited) and run.agrees
+    assert run.unchecked == tuple(unexcited) and not any(c.is_failure for c in unexcited)
     assert "not excited" in run.table()
 
 
 def test_an_integrator_too_slow_for_the_window_is_missing_with_its_reason(mbs):
-    """A quarter second shows the oscillation but not the integrator (|lambda| T = 0.088): MISSING, and why."""
+    """A quarter second shows the oscillation but not the integrator (|lambda| T = 0.088): unchecked, and why."""
     pi_controlled_mass(mbs, force=10.0)
     run = verify(mbs, 0.25)
     (slow,) = [c for c in run.comparisons if c.identified is None]
-    assert slow.verdict == "MISSING: too slow for the window: |lambda| T = 0.088 < 0.1 (a longer run shows it)"
-    assert not run.agrees
+    assert slow.verdict == "too slow for the window: |lambda| T = 0.088 < 0.1 (a longer run shows it)"
+    assert run.agrees and run.unchecked == (slow,)

@@ -657,6 +657,9 @@ class ExudynModel:
         try:
             self._start_from(point, velocities=False)
             try:
+                # exumodal's static search goes on where Exudyn's solver fails, and says why where all fails:
+                # Exudyn's failure report on the console would be noise
+                console, exu.config.printToConsole = exu.config.printToConsole, False
                 converged = self.mbs.SolveStatic(settings)
             except Exception as error:  # Exudyn raises its own types when the Newton iteration fails
                 summary = " ".join(str(error).strip().split("\n\n")[0].split())
@@ -668,5 +671,6 @@ class ExudynModel:
                 )
             return np.array(self.mbs.systemData.GetODE2Coordinates(CURRENT))
         finally:
+            exu.config.printToConsole = console
             self._restore(saved)
 

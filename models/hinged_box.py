@@ -1,0 +1,104 @@
+"""A box hanging from a revolute joint about z, held by a PD on its centre's horizontal position, released at an angle.
+
+        ground (pivot at the origin)
+          o
+          |  the box (length x side x side), its centre at distance d = length / 2
+          |
+         [#]  <-- PD: kp (x_ref - x) + kd (0 - x_t) on the centre's x, reference x = 0
+    gravity -y
+
+A 3-D rigid body (``CreateRigidBody``, its node at the centre of mass, any
+rotation parameterization) on ``CreateRevoluteJoint``, placed at
+``angle`` off its hanging position and released from rest: it swings
+about the hanging equilibrium. Linearized, the PD on x = d sin(theta)
+adds kp d^2 to the swing's stiffness m g d and kd d^2 as its damping
+(:func:`closed_form`). ``exumodal verify models/hinged_box.py --param
+node_type=rxyz`` checks the modal prediction against the transient.
+"""
+
+from dataclasses import dataclass
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import MarkerNodeCoordinate
+from exudyn.rigidBodyUtilities import InertiaCuboid, RotationMatrixZ
+
+from exumodal.checks import nonnegative_number, positive_number, real_number
+from exumodal.controllers import PDController
+from exumodal.errors import ParameterError
+
+NODE_TYPES = {
+    "euler-parameters": exu.NodeType.RotationEulerParameters,
+    "rxyz": exu.NodeType.RotationRxyz,
+    "rotation-vector": exu.NodeType.RotationRotationVector,
+}
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class HingedBox:
+    """Handles to the box's items and what its closed form needs: mass [kg], pivot inertia [kg m^2], distance d [m]."""
+
+    node: int
+    body: int
+    controller: object
+    mass: float
+    pivot_inertia: float
+    distance: float
+
+
+def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, length=0.6, side=0.1, density=500.0, gravity=GRAVITY):
+    """Add the box to ``mbs`` and assemble it.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        The system to add to.
+    node_type : str, optional
+        ``"euler-parameters"``, ``"rxyz"`` or ``"rotation-vector"``.
+    angle : float, optional
+        Initial angle off the hanging position [rad] (the reference configuration).
+    kp, kd : float, optional
+        The PD's gains on the centre's x [N/m, N s/m].
+    length, side, density : float, optional
+        The box [m, m, kg/m^3], its long side along the pendulum.
+    gravity : float, optional
+        [m/s^2] along -y.
+
+    Returns
+    -------
+    HingedBox
+    """
+    owner = "hinged_box.build"
+    if node_type not in NODE_TYPES:
+        raise ParameterError(f"{owner}: node_type must be one of {list(NODE_TYPES)}, got {node_type!r}")
+    angle = real_number(owner, "angle", angle)
+    kp, kd = nonnegative_number(owner, "kp", kp), nonnegative_number(owner, "kd", kd)
+    length, side, density = (positive_number(owner, name, value) for name, value in (("length", length), ("side", side), ("density", density)))
+    gravity = real_number(owner, "gravity", gravity)
+    box = InertiaCuboid(density, [length, side, side])
+    distance = length / 2
+    turned = RotationMatrixZ(-np.pi / 2 + angle)  # the box's long axis x hanging down, turned by angle
+    centre = turned @ np.array([distance, 0.0, 0.0])
+    body = mbs.CreateRigidBody(
+        inertia=box, referencePosition=centre, referenceRotationMatrix=turned, gravity=[0.0, -gravity, 0.0], nodeType=NODE_TYPES[node_type], show=False
+    )
+    ground = mbs.CreateGround(show=False)
+    mbs.CreateRevoluteJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0], show=False)
+    node = mbs.GetObject(body)["nodeNumber"]
+    sensor = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+    # a sensed coordinate is the displacement from the node's reference: x = 0 is -centre[0] from it
+    controller = PDController(mbs, sensor=sensor, kp=kp, kd=kd, reference=-centre[0], name="x")
+    mbs.Assemble()
+    mass = box.Mass()
+    return HingedBox(int(node), int(body), controller, mass, box.InertiaCOM()[2, 2] + mass * distance**2, distance)
+
+
+def closed_form(box, *, kp=20.0, kd=0.5, gravity=GRAVITY):
+    """The swing about the hanging equilibrium: (omega_n [rad/s], zeta).
+
+    I_pivot theta'' + kd d^2 theta' + (m g d + kp d^2) theta = 0.
+    """
+    d = box.distance
+    omega = np.sqrt((box.mass * gravity * d + kp * d**2) / box.pivot_inertia)
+    return omega, kd * d**2 / (2.0 * box.pivot_inertia * omega)
