@@ -36,13 +36,14 @@ _MIN_SAMPLES = 16
 # the noise floor lies below the first drop of the singular values by this factor; the model order counts those
 # above this factor times the floor
 _GAP = 10.0
-# a pole is kept where the next this many model orders find it again ...
+# a pole is kept where all but one of the next this many model orders find it again ...
 _STABLE_ORDERS = 4
 # ... within this much of |log z| (seen: poles of the data move by 1e-10 to 5e-6 between orders, 2e-3 with a window
 # of 1.3 periods; poles of noise by 2e-3 to 1e-1, and those that move less stay below the noise floor)
 _STABILITY = 1e-2
-# a pole is kept where leaving it out leaves more than this times the noise unexplained (seen: the last pole of a
-# cancelling cluster of noise 1.7, an integrator's Nyquist root 1.5 to 4.9, weak harmonics of the data 5.1 and more)
+# a pole is kept where leaving it out leaves more than this times the noise unexplained (seen: the last poles of
+# cancelling clusters of noise 1.7 and 2.4, an integrator's Nyquist root 1.5 to 4.9, a weak mode of a spinning CMS
+# rotor 2.8, weak harmonics of the data 5.1 and more, the data's strong modes 200 and more)
 _NEEDED = 2.0
 # identify_modes warns where the modes it keeps leave more than this of the signals unexplained (the residual)
 _EXPLAINED = 1e-2
@@ -260,7 +261,7 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
     1. the model order counts the singular values above ``rtol`` and above
        10 times the noise floor: the median of those below their first drop
        by a factor of 10 or more;
-    2. a pole is kept where each of the next 4 model orders finds it again,
+    2. a pole is kept where 3 of the next 4 model orders find it again,
        within 1e-2 of |log z| (a pole of the noise moves as the pencil takes
        in more of the noise);
     3. and where leaving it out (with its conjugate, fitting the rest again)
@@ -431,21 +432,25 @@ def _order_above_noise(owner, s, rtol):
 
 
 def _is_stable(U, s, Vh, Q, order, poles, floor):
-    """Per pole of ``order``: whether each of the next :data:`_STABLE_ORDERS` orders (where the matrix has them) finds it again.
+    """Per pole of ``order``: whether all but one of the next :data:`_STABLE_ORDERS` orders (where the matrix has them)
+    find it again.
 
     A pole of the data stays where it is when the pencil takes in more
     singular vectors (noise); a pole of the noise moves. "Again" is within
     :data:`_STABILITY` of max(|log z|, ``floor``) in log z = lambda h;
     ``floor`` (h / the window) keeps near-zero poles from needing a
-    tighter match than the window resolves.
+    tighter match than the window resolves. One order may miss it: an odd
+    order forces a real pole into oscillatory data, which moves the others
+    (seen: by 2e-2, the radar mast's 0.9 Hz mode in a window of 2 s).
     """
     logs = np.log(poles.astype(complex))
     tolerance = _STABILITY * np.maximum(np.abs(logs), floor)
-    stable = np.ones(len(poles), dtype=bool)
-    for other in range(order + 1, min(order + _STABLE_ORDERS, len(s) - 2) + 1):
+    others = range(order + 1, min(order + _STABLE_ORDERS, len(s) - 2) + 1)
+    found = np.zeros(len(poles), dtype=int)
+    for other in others:
         again = np.log(_poles(U, s, Vh, Q, other).astype(complex))
-        stable &= np.min(np.abs(logs[:, None] - again[None, :]), axis=1) <= tolerance
-    return stable
+        found += np.min(np.abs(logs[:, None] - again[None, :]), axis=1) <= tolerance
+    return found >= len(others) - 1 if len(others) > 1 else found == len(others)
 
 
 def _needed(grid, y, poles):

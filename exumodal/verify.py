@@ -14,8 +14,10 @@ from .linearize import coordinate_labels, coordinate_names, linearize, spins
 from .results import damping_ratio
 from .transient import TimeHistory, simulate
 
-# an identified mode whose amplitude is below this fraction of the largest is not excited (or is round-off)
-_EXCITED = 1e-6
+# a mode whose amplitude is below this fraction of the largest mode's is not checked: a predicted one is "not excited",
+# an identified one is not shown (the identification's last noise poles and a small motion's combination tones reach
+# 3e-5 of the largest mode: the two-link arm released at 1e-3 rad/s, its mode 2 with itself at 2 Re lambda_2)
+_EXCITED = 1e-4
 # a modal and an identified mode further apart than this (relative) are not paired: they are different modes
 _PAIRING = 0.1
 # an identified pole that moves less than this (|lambda| window < this) over the window is a drift, not a mode
@@ -26,8 +28,10 @@ _DRIFT = 0.1
 FREQUENCY_TOLERANCE = 1e-3
 #: Verification.agrees: the largest difference of the damping ratios of modal and transient
 DAMPING_TOLERANCE = 1e-3
-# a mode with |lambda| h above this is not resolved by the step to FREQUENCY_TOLERANCE: (omega h)^2 / 12 exceeds it
-_RESOLVED = np.sqrt(12.0 * FREQUENCY_TOLERANCE)
+# a mode with |lambda| h above this is not resolved by the step: the trapezoidal rule's frequency error (omega h)^2 / 12
+# exceeds half of FREQUENCY_TOLERANCE (the other half is the identification's and the motion's; generalized-alpha
+# below spectral radius 1 adds to the rule's error: 1.26e-3 at omega h = 0.1 and 0.5, where the rule has 8.3e-4)
+_RESOLVED = np.sqrt(6.0 * FREQUENCY_TOLERANCE)
 # a mode the transient only shows within this (relative) of a sum of two or three of its modes is their harmonic ...
 _HARMONIC = 1e-2
 # ... if weaker than this fraction of the weakest of them (the nonlinear terms of a small motion are of its square)
@@ -258,14 +262,15 @@ def compare(modal, identified, step, window, excitation=None):
     step : float
         The transient's time step [s]: modes faster than pi / (2 step) are the
         integrator's business, not compared; a predicted mode with
-        |lambda| step > sqrt(12 FREQUENCY_TOLERANCE) is too fast for the step
-        to check (the trapezoidal rule's frequency error (omega h)^2 / 12).
+        |lambda| step > sqrt(6 FREQUENCY_TOLERANCE) is too fast for the step
+        to check (the trapezoidal rule's frequency error (omega h)^2 / 12
+        above half the tolerance).
     window : float
         Length of the identification window [s]: a pole that changes by less
         than a tenth over it is a drift (a free body's motion), not a mode.
     excitation : numpy.ndarray, optional
         Per modal mode, its amplitude in the transient relative to the
-        largest (:func:`modal_excitation`): a missing mode below 1e-6 is
+        largest (:func:`modal_excitation`): a missing mode below 1e-4 is
         reported as not excited.
 
     Returns
@@ -323,7 +328,7 @@ def _too_fast(value, step):
     if abs(value) * step <= _RESOLVED:
         return None
     error = (abs(value) * step) ** 2 / 12.0
-    return f"too fast for the step: the integrator's own frequency error (omega h)^2 / 12 = {error:.1e} exceeds {FREQUENCY_TOLERANCE:g}"
+    return f"too fast for the step: the integrator's own frequency error (omega h)^2 / 12 = {error:.1e} exceeds {FREQUENCY_TOLERANCE / 2:g}"
 
 
 def _missing_reason(value, step, window, excitation):

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import exudyn as exu
 import numpy as np
+import scipy.optimize
 from exudyn.itemInterface import MarkerNodeCoordinate
 from exudyn.rigidBodyUtilities import InertiaCuboid, RotationMatrixZ
 
@@ -47,7 +48,7 @@ class HingedBox:
     distance: float
 
 
-def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, length=0.6, side=0.1, density=500.0, gravity=GRAVITY):
+def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, target=0.0, length=0.6, side=0.1, density=500.0, gravity=GRAVITY):
     """Add the box to ``mbs`` and assemble it.
 
     Parameters
@@ -60,6 +61,9 @@ def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, len
         Initial angle off the hanging position [rad] (the reference configuration).
     kp, kd : float, optional
         The PD's gains on the centre's x [N/m, N s/m].
+    target : float, optional
+        The x the PD holds the centre at [m]: away from 0 it holds the box off
+        its hanging position (:func:`equilibrium`).
     length, side, density : float, optional
         The box [m, m, kg/m^3], its long side along the pendulum.
     gravity : float, optional
@@ -72,7 +76,7 @@ def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, len
     owner = "hinged_box.build"
     if node_type not in NODE_TYPES:
         raise ParameterError(f"{owner}: node_type must be one of {list(NODE_TYPES)}, got {node_type!r}")
-    angle = real_number(owner, "angle", angle)
+    angle, target = real_number(owner, "angle", angle), real_number(owner, "target", target)
     kp, kd = nonnegative_number(owner, "kp", kp), nonnegative_number(owner, "kd", kd)
     length, side, density = (positive_number(owner, name, value) for name, value in (("length", length), ("side", side), ("density", density)))
     gravity = real_number(owner, "gravity", gravity)
@@ -87,18 +91,34 @@ def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, len
     mbs.CreateRevoluteJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0], show=False)
     node = mbs.GetObject(body)["nodeNumber"]
     sensor = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
-    # a sensed coordinate is the displacement from the node's reference: x = 0 is -centre[0] from it
-    controller = PDController(mbs, sensor=sensor, kp=kp, kd=kd, reference=-centre[0], name="x")
+    # a sensed coordinate is the displacement from the node's reference: x = target is target - centre[0] from it
+    controller = PDController(mbs, sensor=sensor, kp=kp, kd=kd, reference=target - centre[0], name="x")
     mbs.Assemble()
     mass = box.Mass()
     return HingedBox(int(node), int(body), controller, mass, box.InertiaCOM()[2, 2] + mass * distance**2, distance)
 
 
-def closed_form(box, *, kp=20.0, kd=0.5, gravity=GRAVITY):
-    """The swing about the hanging equilibrium: (omega_n [rad/s], zeta).
+def equilibrium(box, *, kp=20.0, target=0.0, gravity=GRAVITY):
+    """The angle theta [rad] off the hanging position where the PD holds the box (scipy's brentq).
 
-    I_pivot theta'' + kd d^2 theta' + (m g d + kp d^2) theta = 0.
+    The potential V = -m g d cos(theta) + kp (d sin(theta) - target)^2 / 2 is
+    stationary: m g d sin(theta) + kp d cos(theta) (d sin(theta) - target) = 0,
+    with theta between 0 and the angle whose sine is target / d.
     """
-    d = box.distance
-    omega = np.sqrt((box.mass * gravity * d + kp * d**2) / box.pivot_inertia)
-    return omega, kd * d**2 / (2.0 * box.pivot_inertia * omega)
+    d, weight = box.distance, box.mass * gravity * box.distance
+    slope = lambda theta: weight * np.sin(theta) + kp * d * np.cos(theta) * (d * np.sin(theta) - target)  # noqa: E731
+    if target == 0.0:
+        return 0.0
+    return scipy.optimize.brentq(slope, 0.0, np.arcsin(np.clip(target / d, -1.0, 1.0)))
+
+
+def closed_form(box, *, kp=20.0, kd=0.5, target=0.0, gravity=GRAVITY):
+    """The swing about the equilibrium :func:`equilibrium`: (omega_n [rad/s], zeta).
+
+    I_pivot theta'' + kd d^2 cos^2(theta) theta' + V''(theta) theta = 0, V'' =
+    m g d cos(theta) + kp d^2 cos^2(theta) - kp d sin(theta) (d sin(theta) - target).
+    """
+    d, theta = box.distance, equilibrium(box, kp=kp, target=target, gravity=gravity)
+    stiffness = box.mass * gravity * d * np.cos(theta) + kp * d**2 * np.cos(theta) ** 2 - kp * d * np.sin(theta) * (d * np.sin(theta) - target)
+    omega = np.sqrt(stiffness / box.pivot_inertia)
+    return omega, kd * (d * np.cos(theta)) ** 2 / (2.0 * box.pivot_inertia * omega)

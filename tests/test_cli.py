@@ -158,7 +158,7 @@ def test_verify_agrees_exit_0(tmp_path):
 
 def test_verify_a_mode_too_fast_for_the_step_is_not_checked(tmp_path):
     """At h = 0.01 s the trapezoidal rule's frequency error of mode 2 (omega h = 0.13) is 1.4e-3, above the 1e-3
-    agreement: the step cannot check that mode, its row says so, and it is no failure (exit 0, issue 21); its
+    agreement (and above the half of it verify leaves to the integrator): the step cannot check that mode, its row says so, and it is no failure (exit 0, issue 21); its
     difference is still reported, the trapezoidal rule's own (the Cayley image of lambda) to 1e-4."""
     done = run("verify", TWO_MASS, "--t-end", "20", "--step", "0.01", "--json", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
@@ -169,7 +169,7 @@ def test_verify_a_mode_too_fast_for_the_step_is_not_checked(tmp_path):
     assert_allclose([mode["frequency_error"] for mode in report["modes"]], transient.imag / expected.imag - 1, rtol=1e-4)
     assert abs(report["modes"][1]["frequency_error"]) > 1e-3 > abs(report["modes"][0]["frequency_error"])
     assert report["modes"][0]["verdict"] == "agrees"
-    assert report["modes"][1]["verdict"] == "too fast for the step: the integrator's own frequency error (omega h)^2 / 12 = 1.4e-03 exceeds 0.001"
+    assert report["modes"][1]["verdict"] == "too fast for the step: the integrator's own frequency error (omega h)^2 / 12 = 1.4e-03 exceeds 0.0005"
     text = run("verify", TWO_MASS, "--t-end", "20", "--step", "0.01", cwd=tmp_path)
     assert text.returncode == 0 and "\nagree: f_d within 0.001 (relative), zeta within 0.001; 1 mode not checked (see its row)" in text.stdout
 

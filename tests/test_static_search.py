@@ -115,6 +115,44 @@ def test_a_pendulum_held_off_its_hanging_position_by_a_pd(mbs):
     assert_allclose(result.natural_frequencies, [np.sqrt((kp + mass * GRAVITY * d * np.cos(theta)) / pivot)], rtol=1e-8)
 
 
+@pytest.mark.parametrize("node_type", ["euler-parameters", "rxyz", "rotation-vector"])
+def test_a_box_held_off_its_hanging_position_by_a_pd_on_its_centre(mbs, node_type):
+    """models/hinged_box.py with kp = 200 N/m and the PD's target x = 0.15 m (the centre at d = 0.3 m), every parameterization,
+    released at 0.3 rad: at='static' finds the angle where m g d sin(theta) + kp d cos(theta) (d sin(theta) - 0.15)
+    = 0 (brentq, hinged_box.equilibrium) and the swing sqrt(V'' / I_pivot), zeta of kd d^2 cos^2(theta), to 1e-8."""
+    from exumodal.models import hinged_box
+
+    box = hinged_box.build(mbs, node_type=node_type, angle=0.3, kp=200.0, target=0.15)
+    theta = hinged_box.equilibrium(box, kp=200.0, target=0.15)
+    omega, zeta = hinged_box.closed_form(box, kp=200.0, target=0.15)
+    assert 0.1 < theta < np.arcsin(0.15 / 0.3)  # held off the hanging position, short of the target
+    result = exumodal.modal_analysis(mbs, at="static")
+    assert result.is_equilibrium
+    ltg = np.array(mbs.systemData.GetNodeLTGODE2(box.node))
+    centre = result.operating_point.coordinates[ltg[:2]] + np.array(mbs.GetNode(box.node)["referenceCoordinates"][:2])
+    assert_allclose(centre, box.distance * np.array([np.sin(theta), -np.cos(theta)]), rtol=0, atol=1e-10)
+    assert_allclose(result.natural_frequencies, [omega], rtol=1e-8)
+    assert_allclose(result.damping_ratios, [zeta], rtol=1e-8)
+
+
+def test_the_two_link_arm_sags_to_its_closed_form_equilibrium(mbs):
+    """tests/two_link_arm.py: each PD holds its link's absolute angle at 0 against gravity; link 2 about its joint:
+    kp2 a2 = -m2 g (l2 / 2) cos(a2); link 1 about the base carries link 2's weight at its tip: kp1 a1 = -(m1 / 2 + m2)
+    g l1 cos(a1) (brentq each); at='static' finds both angles to 1e-10 from the arm's horizontal reference."""
+    import two_link_arm
+
+    markers = two_link_arm.build(mbs, **two_link_arm.ARM)
+    mbs.Assemble()
+    arm = two_link_arm.ARM
+    (l1, l2), (m1, m2), (kp1, kp2), g = arm["lengths"], arm["masses"], arm["kp"], arm["gravity"]
+    a2 = brentq(lambda a: kp2 * a + m2 * g * l2 / 2 * np.cos(a), -1.0, 0.0)
+    a1 = brentq(lambda a: kp1 * a + (m1 / 2 + m2) * g * l1 * np.cos(a), -1.0, 0.0)
+    lin = exumodal.linearize(mbs, at="static")
+    assert lin.is_equilibrium
+    angles = [lin.coordinates[mbs.systemData.GetNodeLTGODE2(mbs.GetMarker(marker)["nodeNumber"])[2]] for marker in markers]
+    assert_allclose(angles, [a1, a2], rtol=0, atol=1e-10)
+
+
 def test_a_cart_pendulum_released_from_an_angle_hangs_at_static(mbs):
     """A cart (2-D mass point, y held) free along x with a pendulum bob on a rod (distance constraint), started at 0.2 rad:
     hanging below the cart, the cart's free motion a double zero and the swing at omega^2 = g (M + m) / (M L)."""
