@@ -455,7 +455,8 @@ def _is_stable(U, s, Vh, Q, order, poles, floor):
 
 def _needed(grid, y, poles):
     """The poles without those the signals do not need: leaving one out (with its conjugate) and fitting the rest
-    again adds less to the squared misfit than the squared misfit of all ``poles`` (the noise they leave).
+    again adds less than (:data:`_NEEDED` times the noise)^2 to the squared misfit; the noise is the misfit of all
+    ``poles``.
 
     Tried from the weakest share on, each against the poles kept so far: a
     cluster of noise poles whose large terms cancel each other goes one by

@@ -191,7 +191,7 @@ def test_a_transient_that_fails_at_its_first_step_names_the_setting_to_try(mbs, 
     arguments = ["verify", str(script), "--t-end", "0.01", "--step", "1e-4", "--json"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", exumodal.NonEquilibriumWarning)
-        # the beam's identification (noisy, 48 singular values above rtol) is issue 21's next item: here only the run
+        # here only the run: the beam's identification in a 10 ms window is README's Limits (verify on a wide band)
         warnings.simplefilter("ignore", exumodal.AccuracyWarning)
         assert main(arguments) == 2  # the first step fails
         assert main([*arguments, "--newton-residual-mode", "1", "--newton-tolerance", "1e-9"]) in (0, 1)  # it runs
