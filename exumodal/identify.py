@@ -36,7 +36,7 @@ _MIN_SAMPLES = 16
 # the noise floor lies below the first drop of the singular values by this factor; the model order counts those
 # above this factor times the floor
 _GAP = 10.0
-# a pole is kept where all but one of the next this many model orders find it again ...
+# a pole is kept where all but one of the next this many model orders of its parity find it again ...
 _STABLE_ORDERS = 4
 # ... within this much of |log z| (seen: poles of the data move by 1e-10 to 5e-6 between orders, 2e-3 with a window
 # of 1.3 periods; poles of noise by 2e-3 to 1e-1, and those that move less stay below the noise floor)
@@ -260,13 +260,15 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
 
     1. the model order counts the singular values above ``rtol`` and above
        10 times the noise floor: the median of those below their first drop
-       by a factor of 10 or more;
-    2. a pole is kept where 3 of the next 4 model orders find it again,
-       within 1e-2 of |log z| (a pole of the noise moves as the pencil takes
-       in more of the noise);
+       by a factor of 10 or more; or that count plus one where it halves the
+       misfit (an order of the wrong parity forces a real pole into
+       oscillatory data);
+    2. a pole is kept where 3 of the next 4 model orders of the same parity
+       find it again, within 1e-2 of |log z| (a pole of the noise moves as
+       the pencil takes in more of the noise);
     3. and where leaving it out (with its conjugate, fitting the rest again)
-       leaves more than twice the noise unexplained: the misfit of the poles
-       of step 2 (cancelling clusters of noise poles go one by one).
+       leaves more than twice the noise unexplained: the misfit of all poles
+       of step 1 (cancelling clusters of noise poles go one by one).
 
     A mode the signals hold below the noise floor is then not reported; nor
     is one the step hardly resolves where its singular values are noise.
@@ -366,8 +368,13 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
     if order is None:
         order = _order_above_noise(owner, s, rtol)
         poles = _poles(U, s, Vh, Q, order)
+        noise = _fit(grid, y, poles)[3]  # what all poles of the order leave: the noise
+        # an order of the wrong parity forces a real pole into oscillatory data (or a pair into a real pole's):
+        # the next order, where it halves the misfit
+        if (next_noise := _fit(grid, y, next_poles := _poles(U, s, Vh, Q, order + 1))[3]) < 0.5 * noise:
+            order, poles, noise = order + 1, next_poles, next_noise
         # the poles of the data: they stay when the pencil takes in more of the noise, and explain more than the noise
-        poles = _needed(grid, y, poles[_is_stable(U, s, Vh, Q, order, poles, floor=1.0 / (len(y) - 1))])
+        poles = _needed(grid, y, poles[_is_stable(U, s, Vh, Q, order, poles, floor=1.0 / (len(y) - 1))], noise)
         coefficients, residual, _, _ = _fit(grid, y, poles)
         if residual > _EXPLAINED:
             warnings.warn(
@@ -428,24 +435,25 @@ def _order_above_noise(owner, s, rtol):
         )
     floor = np.median(s[below:meaningful])
     count = int(np.sum(s[:meaningful] > max(rtol * s[0], _GAP * floor)))
-    return max(1, min(count, meaningful - _STABLE_ORDERS))
+    return max(1, min(count, meaningful - 2 * _STABLE_ORDERS - 1))
 
 
 def _is_stable(U, s, Vh, Q, order, poles, floor):
-    """Per pole of ``order``: whether all but one of the next :data:`_STABLE_ORDERS` orders (where the matrix has them)
-    find it again.
+    """Per pole of ``order``: whether all but one of the next :data:`_STABLE_ORDERS` orders of its parity (where the
+    matrix has them) find it again.
 
     A pole of the data stays where it is when the pencil takes in more
     singular vectors (noise); a pole of the noise moves. "Again" is within
     :data:`_STABILITY` of max(|log z|, ``floor``) in log z = lambda h;
     ``floor`` (h / the window) keeps near-zero poles from needing a
-    tighter match than the window resolves. One order may miss it: an odd
-    order forces a real pole into oscillatory data, which moves the others
-    (seen: by 2e-2, the radar mast's 0.9 Hz mode in a window of 2 s).
+    tighter match than the window resolves. Orders of the other parity
+    force a real pole into oscillatory data, which moves the others (seen:
+    the radar mast's 3 Hz mode gone at every odd order in a window of 2 s);
+    one order may miss a pole all the same.
     """
     logs = np.log(poles.astype(complex))
     tolerance = _STABILITY * np.maximum(np.abs(logs), floor)
-    others = range(order + 1, min(order + _STABLE_ORDERS, len(s) - 2) + 1)
+    others = range(order + 2, min(order + 2 * _STABLE_ORDERS, len(s) - 2) + 1, 2)
     found = np.zeros(len(poles), dtype=int)
     for other in others:
         again = np.log(_poles(U, s, Vh, Q, other).astype(complex))
@@ -453,18 +461,17 @@ def _is_stable(U, s, Vh, Q, order, poles, floor):
     return found >= len(others) - 1 if len(others) > 1 else found == len(others)
 
 
-def _needed(grid, y, poles):
+def _needed(grid, y, poles, noise):
     """The poles without those the signals do not need: leaving one out (with its conjugate) and fitting the rest
-    again adds less than (:data:`_NEEDED` times the noise)^2 to the squared misfit; the noise is the misfit of all
-    ``poles``.
+    again adds less than (:data:`_NEEDED` times the ``noise``)^2 to the squared misfit.
 
     Tried from the weakest share on, each against the poles kept so far: a
     cluster of noise poles whose large terms cancel each other goes one by
     one, where a pole of the data (a weak harmonic too) explains more than
-    the noise and stays.
+    the noise and stays. The noise is the misfit of all poles of the model
+    order: a pole of the data the stability test left out does not raise it.
     """
-    _, _, shares, noise = _fit(grid, y, poles)
-    misfit = noise
+    shares, misfit = _fit(grid, y, poles)[2:]
     for pole in poles[np.argsort(shares)]:
         if pole.imag < 0.0:  # a conjugate goes with its upper pole
             continue

@@ -18,7 +18,6 @@ node_type=rxyz`` checks the modal prediction against the transient.
 
 from dataclasses import dataclass
 
-import exudyn as exu
 import numpy as np
 import scipy.optimize
 from exudyn.itemInterface import MarkerNodeCoordinate
@@ -27,13 +26,7 @@ from exudyn.rigidBodyUtilities import InertiaCuboid, RotationMatrixZ
 from exumodal.checks import nonnegative_number, positive_number, real_number
 from exumodal.controllers import PDController
 from exumodal.errors import ParameterError
-
-NODE_TYPES = {
-    "euler-parameters": exu.NodeType.RotationEulerParameters,
-    "rxyz": exu.NodeType.RotationRxyz,
-    "rotation-vector": exu.NodeType.RotationRotationVector,
-}
-GRAVITY = 9.81
+from exumodal.models.rotor import GRAVITY, NODE_TYPES  # the node types by the names the model scripts take
 
 
 @dataclass(frozen=True)
