@@ -52,7 +52,7 @@ class ModeComparison:
     transient cannot check a predicted mode, where it is known: not excited
     by the transient's state at the start of the window, too slow for the
     window, or too fast for the step (the integrator's own frequency error
-    above :data:`FREQUENCY_TOLERANCE`). ``harmonic_of`` names the modes
+    above half of :data:`FREQUENCY_TOLERANCE`). ``harmonic_of`` names the modes
     (numbers) whose sum a transient-only mode is: a harmonic, or a
     combination tone, made by the model's nonlinearity.
     """

@@ -654,12 +654,13 @@ class ExudynModel:
         """The coordinates where Exudyn's static solver (``settings``) converges from ``point`` at rest; the system's
         state is restored. Raises :class:`ModelError` where it finds no equilibrium."""
         saved = self._saved()
+        # exumodal's static search goes on where Exudyn's solver fails, and says why where all fails: Exudyn's
+        # failure report on the console would be noise (unless the settings ask for the solver's output)
+        console = exu.config.printToConsole
+        exu.config.printToConsole = console and settings.staticSolver.verboseMode > 0
         try:
             self._start_from(point, velocities=False)
             try:
-                # exumodal's static search goes on where Exudyn's solver fails, and says why where all fails:
-                # Exudyn's failure report on the console would be noise
-                console, exu.config.printToConsole = exu.config.printToConsole, False
                 converged = self.mbs.SolveStatic(settings)
             except Exception as error:  # Exudyn raises its own types when the Newton iteration fails
                 summary = " ".join(str(error).strip().split("\n\n")[0].split())
