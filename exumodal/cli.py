@@ -47,7 +47,6 @@ EXIT_CODES = {
     "     cannot solve (one line on stderr: exumodal: error: ...)",
 }
 #: the first bytes of a Rerun file (rerun-sdk 0.41 writes RRF2; RRF0 and RRF1 are older versions)
-_RRD_MAGIC = (b"RRF2", b"RRF1", b"RRF0")
 #: a --param range of exumodal sweep: START:STOP:COUNT, COUNT values from START to STOP
 _RANGE = re.compile(r"([^:]+):([^:]+):([^:]+)")
 #: what verify's agreement asks beside the tolerances
@@ -133,12 +132,7 @@ def _check_rrd_target(path, force):
     path = Path(path)
     if rerun_logging.disabled() or not path.is_file() or path.stat().st_size == 0:
         return
-    try:
-        with path.open("rb") as file:
-            is_rerun = file.read(4) in _RRD_MAGIC
-    except OSError:
-        is_rerun = False
-    if is_rerun:
+    if rerun_logging.is_replaceable(path):
         print(f"exumodal: replacing the Rerun file {str(path)!r}", file=sys.stderr)
     elif force:
         print(f"exumodal: replacing {str(path)!r}, which is not a Rerun file (--force)", file=sys.stderr)
@@ -154,7 +148,7 @@ def _table1(arguments, out):
     from . import table1  # the reference's data: only needed here
 
     _check_rrd_target(arguments.rrd, arguments.force)
-    rows = table1.reproduce(rrd=arguments.rrd)
+    rows = table1.reproduce(rrd=arguments.rrd, overwrite=arguments.force)
     agree = all(row["agree"] for row in rows)
     if arguments.json:
         rrd = None if rerun_logging.disabled() else str(arguments.rrd)
@@ -258,7 +252,7 @@ def _modes(arguments, out):
     _, mbs = _build_script(arguments)
     result = modal_analysis(mbs, n_modes, include_controllers=not arguments.classical, at=arguments.at, rotation_frame=arguments.rotation_frame)
     if arguments.rrd is not None:
-        log_modes(result, mbs, arguments.rrd)
+        log_modes(result, mbs, arguments.rrd, overwrite=arguments.force)
     if arguments.json:
         _print_json(out, modes_json(result))
     else:
@@ -304,6 +298,7 @@ def _verify(arguments, out):
         t_end,
         step,
         rrd=arguments.rrd,
+        overwrite=arguments.force,
         entity=arguments.entity,
         at=arguments.at,
         t_start=t_start,
@@ -489,7 +484,7 @@ def _sweep(arguments, out):
         executor.shutdown(cancel_futures=True)
     rrd = None
     if arguments.rrd is not None:
-        log_sweep(result, arguments.rrd)
+        log_sweep(result, arguments.rrd, overwrite=arguments.force)
         rrd = None if rerun_logging.disabled() else str(arguments.rrd)
     if arguments.json:
         _print_json(out, sweep_json(result, rrd))

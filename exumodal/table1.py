@@ -53,7 +53,7 @@ def entity(scenario):
     return f"one_dof/{scenario.name}"
 
 
-def reproduce(scenarios=one_dof.TABLE1, rrd=None):
+def reproduce(scenarios=one_dof.TABLE1, rrd=None, *, overwrite=False):
     """Compute the rows of Table 1.
 
     Parameters
@@ -62,6 +62,9 @@ def reproduce(scenarios=one_dof.TABLE1, rrd=None):
         Default: the six scenarios I-VI of the reference.
     rrd : str or os.PathLike, optional
         Write all transients into this Rerun file, one entity per scenario.
+    overwrite : bool, optional
+        Replace ``rrd`` where it is a file other than a Rerun file; default
+        False: refused with an :class:`~exumodal.OutputPathError`.
 
     Returns
     -------
@@ -76,7 +79,7 @@ def reproduce(scenarios=one_dof.TABLE1, rrd=None):
     """
     stream = None
     if rrd is not None:
-        stream = open_file(rrd)  # each run adds its tab to the file's default blueprint
+        stream = open_file(rrd, overwrite=overwrite, owner="reproduce")  # each run adds its tab to the file's default blueprint
     try:
         return [_row(scenario, stream) for scenario in scenarios]
     finally:

@@ -295,6 +295,7 @@ def simulate(
     step=5e-4,
     *,
     rrd=None,
+    overwrite=False,
     recording=None,
     entity="model",
     spectral_radius=1.0,
@@ -328,7 +329,11 @@ def simulate(
         Time step [s], default 5e-4 (the reference's).
     rrd : str or os.PathLike, optional
         Write the run to this Rerun file, with a default blueprint. Checked
-        for writability before the run.
+        for writability before the run; a file there that is not a Rerun
+        file is not replaced (:class:`~exumodal.OutputPathError`).
+    overwrite : bool, optional
+        Replace ``rrd`` even where it is a file other than a Rerun file;
+        default False.
     recording : rerun.RecordingStream, optional
         Log into this stream instead (e.g. several runs into one file, each
         adding a tab to the stream's default blueprint); the caller saves
@@ -416,7 +421,7 @@ def simulate(
     sensors = _node_sensors(mbs)
     bar = None
     if rrd is not None:
-        stream = open_file(rrd)
+        stream = open_file(rrd, overwrite=overwrite, owner=owner)
     else:
         stream = recording if recording is not None and rerun_enabled(owner) else None
     initial = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)

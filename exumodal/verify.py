@@ -11,6 +11,7 @@ from .eigen import solve_modes
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
 from .linearize import coordinate_labels, coordinate_names, linearize, spins
+from .rerun import streams
 from .results import damping_ratio
 from .transient import TimeHistory, simulate
 
@@ -340,7 +341,7 @@ def _missing_reason(value, step, window, excitation):
     return _too_fast(value, step)
 
 
-def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", at=None, t_start=None, channels=None, rotation_frame=None, **simulate_kwargs):
+def verify(mbs, t_end, step=5e-4, *, rrd=None, overwrite=False, recording=None, entity="model", at=None, t_start=None, channels=None, rotation_frame=None, **simulate_kwargs):
     """Run a modal analysis and a transient of the same model and compare their modes.
 
     The transient starts from the model's initial state under its loads; it
@@ -354,7 +355,7 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
         The model.
     t_end, step : float
         Duration and time step of the transient [s]; see :func:`exumodal.simulate`.
-    rrd, recording, entity
+    rrd, overwrite, recording, entity
         Rerun output of the transient; see :func:`exumodal.simulate`.
     at : str or tuple, optional
         Operating point of the linearization; see :func:`exumodal.linearize`.
@@ -384,6 +385,8 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
     ModelError
         If the transient does not move.
     """
+    if rrd is not None and not streams.disabled():  # before the work, as simulate checks before its run
+        streams.check_replaceable("verify", rrd, overwrite)
     if at is None:
         at = "steady" if spins(mbs) else "static"
     lin = linearize(mbs, at=at, sparse=False, rotation_frame=rotation_frame)  # every mode is predicted: a dense problem
@@ -392,7 +395,7 @@ def verify(mbs, t_end, step=5e-4, *, rrd=None, recording=None, entity="model", a
         column = TimeHistory.columns_of(coordinate_labels(mbs), coordinate_names(mbs))
         for label in channels:
             column(label)
-    history = simulate(mbs, t_end, step, rrd=rrd, recording=recording, entity=entity, **simulate_kwargs)
+    history = simulate(mbs, t_end, step, rrd=rrd, overwrite=overwrite, recording=recording, entity=entity, **simulate_kwargs)
     if not np.any(history.velocities):
         raise ModelError("verify: the transient stays at rest (no load, no initial velocity): it shows no modes")
     recorded = len(lin.coordinates) == history.coordinates.shape[1]  # first-order controller states are not recorded

@@ -351,8 +351,9 @@ def _warn(model, point, evaluation, residuals, written_in):
     elif not is_equilibrium(residuals):
         at_rest = residuals[1] <= EQUILIBRIUM_TOLERANCE
         warnings.warn(
-            f"linearize: the operating point is not an equilibrium (unbalanced force {residuals[0]:.1e} and velocity "
-            f"forces {residuals[1]:.1e} of the force scale ||K|| L, equilibrium below {EQUILIBRIUM_TOLERANCE:g}): its "
+            f"linearize: the operating point is not an equilibrium (unbalanced force {residuals[0]:.1e}, of the force "
+            f"scale ||K|| L or as the displacement it causes against the model's size, and velocity forces "
+            f"{residuals[1]:.1e} of ||K|| L; equilibrium below {EQUILIBRIUM_TOLERANCE:g}): its "
             f"frozen modes depend on the coordinates; they are those of the equations in {written_in}"
             + (f"; {STATIC_ADVICE}" if at_rest else ""),
             NonEquilibriumWarning,

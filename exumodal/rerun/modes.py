@@ -123,7 +123,7 @@ def log_mode_shapes(stream, scene, result, entity, q0, modes=None, amplitude=Non
     return modes_layout(entity, scene, titles), amplitudes
 
 
-def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity="modes", at=None):
+def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity="modes", at=None, overwrite=False):
     """Write mode shapes as looping animations of the 3-D scene to a Rerun file or stream.
 
     Each mode is an animation on the ``mode_phase`` timeline (0 ... 355
@@ -156,6 +156,9 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
         The coordinates q0 the modes are about; default the result's
         operating point (``result.operating_point``, the linearization's),
         or the system's initial coordinates where it has none.
+    overwrite : bool, optional
+        Replace a file path that is a file other than a Rerun file; default
+        False: refused with an :class:`~exumodal.OutputPathError`.
 
     Returns
     -------
@@ -190,7 +193,7 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
         raise ParameterError(f"{owner}: at must be {len(labels)} finite coordinates, got shape {q0.shape}")
     _modes(owner, modes, len(result))
     if path is not None:
-        stream = open_file(path)
+        stream = open_file(path, overwrite=overwrite, owner=owner)
         if stream is None:  # RERUN=off, warned
             return []
     try:

@@ -65,7 +65,29 @@ def recording_stream(owner, recording):
     return recording
 
 
-def open_file(path, blueprint=None):
+#: the first bytes of a Rerun file, per version of its format
+RRD_MAGIC = (b"RRF2", b"RRF1", b"RRF0")
+
+
+def is_replaceable(path):
+    """Whether writing a Rerun file to ``path`` loses nothing but a Rerun file: none there, an empty one, or a Rerun file."""
+    path = Path(path)
+    if not path.is_file() or path.stat().st_size == 0:
+        return True
+    try:
+        with path.open("rb") as file:
+            return file.read(4) in RRD_MAGIC
+    except OSError:
+        return False
+
+
+def check_replaceable(owner, path, overwrite=False):
+    """Raise an :class:`OutputPathError` naming ``owner`` where writing ``path`` would replace a file other than a Rerun file."""
+    if not overwrite and not is_replaceable(path):
+        raise OutputPathError(f"{owner}: {str(path)!r} exists and is not a Rerun file: not replaced (overwrite=True replaces it)")
+
+
+def open_file(path, blueprint=None, *, overwrite=False, owner="open_file"):
     """Open a new Rerun recording saved to ``path``; the caller calls ``.disconnect()`` to complete the file.
 
     Parameters
@@ -76,6 +98,11 @@ def open_file(path, blueprint=None):
     blueprint : rerun.blueprint.Blueprint, optional
         Stored in the file as its default view. Default: the views of what
         exumodal logs into the stream (see :func:`add_views`).
+    overwrite : bool, optional
+        Replace an existing file that is not a Rerun file; default False:
+        refused (a Rerun file is replaced).
+    owner : str, optional
+        The function named in errors.
 
     Returns
     -------
@@ -85,11 +112,13 @@ def open_file(path, blueprint=None):
     Raises
     ------
     OutputPathError
-        If the file cannot be written.
+        If the file cannot be written, or is a file other than a Rerun file
+        and ``overwrite`` is False.
     """
     path = Path(path)
     if not rerun_enabled(f"Rerun file {str(path)!r}"):
         return None
+    check_replaceable(owner, path, overwrite)
     try:
         path.open("wb").close()
     except OSError as error:

@@ -231,7 +231,7 @@ def log_sweep_views(stream, result, entity, modes):
     return rrb.Horizontal(rrb.Vertical(*views), texts, column_shares=[3, 2], name=entity), timeline
 
 
-def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None):
+def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None, overwrite=False):
     """Write a parameter sweep to a Rerun file or stream: root locus, Campbell diagram or stability map, each point's modes.
 
     Parameters
@@ -248,6 +248,9 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None):
         The tracked modes (1 = ``result.eigenvalues[:, 0]``) drawn in the
         root locus and the Campbell diagram; default all. Each point's table
         lists all.
+    overwrite : bool, optional
+        Replace a file path that is a file other than a Rerun file; default
+        False: refused with an :class:`~exumodal.OutputPathError`.
     """
     from ..sweep import SweepResult  # (the sweep module imports exumodal's solvers; this one only draws)
 
@@ -259,7 +262,7 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None):
     if isinstance(rrd_or_stream, rr.RecordingStream):
         stream, path = rrd_or_stream, None
     elif isinstance(rrd_or_stream, (str, PathLike)):
-        stream, path = open_file(rrd_or_stream), rrd_or_stream
+        stream, path = open_file(rrd_or_stream, overwrite=overwrite, owner=owner), rrd_or_stream
         if stream is None:  # RERUN=off, warned
             return
     else:
