@@ -91,9 +91,10 @@ def _error_message(error, script):
     return message
 
 
-def _value(text):
+def _value(text, pair=None):
     """A ``--param`` value: a Python literal (``2``, ``0.5``, ``'tip'``, ``[0, 2]``, ``True``),
-    a number Python names (``nan``, ``inf``, ``-inf``), else the text (a bare word such as ``tip``)."""
+    a number Python names (``nan``, ``inf``, ``-inf``), else the text (a bare word such as ``tip``).
+    Text that starts as a list, tuple, dict or quoted string does and must be a literal (``pair`` names it)."""
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
@@ -101,20 +102,31 @@ def _value(text):
     try:
         return float(text)
     except ValueError:
-        return text
+        pass
+    if text.strip()[:1] in ("[", "(", "{", "'", '"'):
+        raise InputTypeError(
+            f"--param {pair or text}: {text!r} is not a Python literal: give numbers, True/False/None and quoted "
+            "strings, e.g. kp=[1,2,5] or sensor='tip'"
+        )
+    return text
 
 
-def _parse_parameters(module, pairs):
-    """``["k=100", "sensor=tip"]`` -> keyword arguments of the script's builder, checked by name."""
+def _parse_parameters(module, pairs, value=_value, form="NAME=VALUE"):
+    """``["k=100", "sensor=tip"]`` -> keyword arguments of the script's builder, checked by name, each given once.
+
+    ``value(text, pair)`` reads a value; ``form`` is what the error for a malformed pair asks for.
+    """
     known, any_name = builder_parameters(module)
     parameters = {}
     for pair in pairs:
         name, separator, text = pair.partition("=")
         if not separator or not name.isidentifier():
-            raise InputTypeError(f"--param must be NAME=VALUE, got {pair!r}")
+            raise InputTypeError(f"--param must be {form}, got {pair!r}")
         if name not in known and not any_name:
             raise InputTypeError(f"--param {name}: the builder has no parameter {name!r}; it takes {', '.join(known) or 'none'}")
-        parameters[name] = _value(text)
+        if name in parameters:
+            raise InputTypeError(f"--param {name}: given twice ({name}={parameters[name]!r} and {pair}); give each parameter once")
+        parameters[name] = value(text, pair)
     return parameters
 
 
@@ -343,13 +355,13 @@ def _verify(arguments, out):
     return 0
 
 
-def _sweep_values(pair, text):
+def _sweep_values(text, pair):
     """A sweep's ``--param`` value: ``START:STOP:COUNT`` is an axis of COUNT evenly spaced values, a list an axis, else fixed."""
     match = _RANGE.fullmatch(text)
     if match is None:
         if ":" in text and all(_is_number(part) for part in text.split(":")):
             raise InputTypeError(f"--param {pair}: a range is START:STOP:COUNT, e.g. kp=0:100:51")
-        return _value(text)
+        return _value(text, pair)
     start, stop, count = (_value(part) for part in match.groups())
     if not (_is_number(match[1]) and _is_number(match[2])) or isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise InputTypeError(f"--param {pair}: a range is START:STOP:COUNT with numbers START, STOP and a whole COUNT >= 1, e.g. kp=0:100:51")
@@ -456,15 +468,7 @@ def _sweep(arguments, out):
     n_modes = None if arguments.n_modes is None else positive_integer("--n-modes", "N", arguments.n_modes)
     tolerance = None if arguments.boundary_tolerance == 0 else positive_number("--boundary-tolerance", "RTOL", arguments.boundary_tolerance)
     module = load_model(arguments.script)
-    known, any_name = builder_parameters(module)
-    parameters = {}
-    for pair in arguments.param:
-        name, separator, text = pair.partition("=")
-        if not separator or not name.isidentifier():
-            raise InputTypeError(f"--param must be NAME=VALUE or NAME=START:STOP:COUNT, got {pair!r}")
-        if name not in known and not any_name:
-            raise InputTypeError(f"--param {name}: the builder has no parameter {name!r}; it takes {', '.join(known) or 'none'}")
-        parameters[name] = _sweep_values(pair, text)
+    parameters = _parse_parameters(module, arguments.param, value=_sweep_values, form="NAME=VALUE or NAME=START:STOP:COUNT")
     if arguments.rrd is not None:
         _check_rrd_target(arguments.rrd, arguments.force)
     count = math.prod(len(values) for values in parameters.values() if isinstance(values, (list, tuple)))

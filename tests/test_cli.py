@@ -326,6 +326,22 @@ def test_param_values_are_parsed_then_checked_by_the_builder(tmp_path, model, va
     assert line.startswith(f"exumodal: error: build: {model}, line ") and line.endswith(message)
 
 
+@pytest.mark.parametrize("command", ["modes", "sweep"])
+def test_a_malformed_or_repeated_param_is_an_error(tmp_path, command):
+    """Issue 22: kp=[1,2,abc] became the string '[1,2,abc]' and that point failed; a repeated --param silently took
+    the last. Both are one-line errors now (exit 2), for modes and for sweep alike."""
+    model = str(MODELS / "one_dof.py")
+    malformed = run(command, model, "--param", "kp=[1,2,abc]", cwd=tmp_path)
+    assert malformed.returncode == 2
+    assert error_line(malformed) == (
+        "exumodal: error: --param kp=[1,2,abc]: '[1,2,abc]' is not a Python literal: give numbers, True/False/None and "
+        "quoted strings, e.g. kp=[1,2,5] or sensor='tip'"
+    )
+    repeated = run(command, model, "--param", "kp=1", "--param", "kp=2", cwd=tmp_path)
+    assert repeated.returncode == 2
+    assert error_line(repeated) == "exumodal: error: --param kp: given twice (kp=1 and kp=2); give each parameter once"
+
+
 def test_param_lists_and_ints(tmp_path):
     """models/chain.py with n=3 (an int) and one mass per element (a list): the hand-assembled chain's eigenvalues."""
     masses = [1.0, 2.0, 0.5]
