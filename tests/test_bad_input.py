@@ -66,5 +66,12 @@ def test_coordinate_in_no_equation():
 
 def test_constraints_that_leave_nothing():
     lin = exumodal.LinearizedSystem(M=np.eye(1), D=np.zeros((1, 1)), K=np.eye(1), constraint_jacobian=[[1.0]])
-    with pytest.raises(exumodal.ModelError, match="the constraints leave no degree of freedom"):
+    with pytest.raises(exumodal.ModelError, match="the constraints leave none of the 1 coordinates free: no degree of freedom"):
         exumodal.solve_modes(lin)
+
+
+def test_an_empty_model_has_no_modes(mbs):
+    """Issue 22: an empty model was told "the constraints leave no degree of freedom" though it has no constraints."""
+    mbs.Assemble()
+    with pytest.raises(exumodal.ModelError, match=r"solve_modes: the system has no coordinates \(no nodes with ODE2 coordinates\): it has no modes"):
+        exumodal.modal_analysis(mbs)

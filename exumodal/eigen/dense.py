@@ -78,9 +78,11 @@ def dense_eigenpairs(lin):
     """All finite eigenvalues of a (dense) linearized system with right and left eigenvectors (:class:`Eigenpairs`
     of the pencil in the constraints' null-space coordinates, mapped to the linearization's by the null space's basis).
     """
+    if lin.M.shape[0] == 0:
+        raise ModelError("solve_modes: the system has no coordinates (no nodes with ODE2 coordinates): it has no modes")
     basis = constraint_basis(lin.constraint_jacobian)
     if basis.shape[1] == 0:
-        raise ModelError("solve_modes: the constraints leave no degree of freedom")
+        raise ModelError(f"solve_modes: the constraints leave none of the {lin.M.shape[0]} coordinates free: no degree of freedom")
     pencil = Pencil(*(basis.T @ A @ basis for A in (lin.M, lin.D, lin.K)))
     _check_pencil(pencil, lin.labels if lin.constraint_jacobian.shape[0] == 0 else None)
     return Eigenpairs(pencil, basis, *quadratic_eigenpairs(pencil))
