@@ -199,7 +199,8 @@ class ModalResult(Frequencies):
         """Return the modes as a text table (one row per mode).
 
         Columns: mode number, kind, natural frequency f_n and damped frequency
-        f_d [Hz], damping ratio zeta, Re and Im of lambda, backward error,
+        f_d [Hz], damping ratio zeta (0 where Re lambda is within the error
+        bound of 0, not its round-off), Re and Im of lambda, backward error,
         condition number and error bound of lambda, with controller states
         their share of the mode, and where a body spins the logarithmic
         decrement and the whirl; then the verdict on stability and, away from
@@ -225,6 +226,8 @@ class ModalResult(Frequencies):
             self.error_bounds,
         )
         for number, (kind, f_n, f_d, zeta, value, error, condition, bound) in enumerate(columns, start=1):
+            if abs(zeta) * abs(value) <= bound:  # Re lambda within its error bound of 0: zeta is 0 as far as is known
+                zeta = 0.0
             rows.append(
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
                 f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"

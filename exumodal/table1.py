@@ -147,9 +147,15 @@ _TRANSIENT_COLUMNS = (
 )
 
 
+def _cell(form, value):
+    """``value`` in ``form``, without the sign of a value that rounds to zero (``-0.000000``)."""
+    text = form.format(value)
+    return text[1:] if text.startswith("-") and not text.strip("-0.") else text
+
+
 def _table(rows, columns):
     cells = [[title for _, title, _ in columns]]
-    cells += [[form.format(row[key]) for key, _, form in columns] for row in rows]
+    cells += [[_cell(form, row[key]) for key, _, form in columns] for row in rows]
     widths = [max(len(line[i]) for line in cells) for i in range(len(columns))]
     lines = ["  ".join(cell.rjust(width) for cell, width in zip(line, widths)) for line in cells]
     lines.insert(1, "-" * len(lines[0]))

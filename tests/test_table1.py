@@ -215,3 +215,24 @@ def test_model_script_without_builder(tmp_path):
         exumodal.load_model(script)
     with pytest.raises(exumodal.ModelError, match="does not exist"):
         exumodal.load_model(tmp_path / "missing.py")
+
+
+def test_the_printed_table_shows_no_signed_zeros_or_round_off(reproduced):
+    """Issue 22: the (e) zeta column of the undamped scenarios read -0.000000 (an identified zeta of -1e-8); the modal
+    table's zeta read 5.436e-25 (round-off within the eigenvalue's error bound). Both print as 0 now, and the damped
+    scenarios keep their values."""
+    text = table1.format_rows(list(reproduced.values()))
+    assert "-0.000000" not in text and "e-" not in text
+    damped = [row for row in reproduced.values() if row["zeta"] > 0]
+    for row in damped:
+        assert f"{row['zeta_transient']:.6f}" in text
+
+
+def test_the_modal_table_shows_zeta_zero_within_the_error_bound(mbs):
+    """An undamped mass on a spring: Re lambda is round-off within its error bound, and zeta prints as 0."""
+    one_dof.build(mbs, k=100.0, force=0.0)
+    mbs.Assemble()
+    result = exumodal.modal_analysis(mbs)
+    assert abs(result.eigenvalues[0].real) <= result.error_bounds[0]
+    (row,) = [line for line in result.table().splitlines() if line.strip().startswith("1 ")]
+    assert row.split()[4] == "0"
