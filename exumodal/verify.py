@@ -177,7 +177,11 @@ class Verification:
         return tuple(c for c in self.comparisons if c.reason is not None and not c.agrees)
 
     def table(self):
-        """Return the comparison as a text table: one row per pair, predicted-only and transient-only mode."""
+        """Return the comparison as a text table: one row per pair, predicted-only and transient-only mode.
+
+        A real (overdamped) mode has no damped frequency: its cells show
+        lambda [1/s] as ``real -3.51``, and its relative difference is of |lambda|.
+        """
         header = (
             f"{'mode':>4}  {'f_d modal [Hz]':>14}  {'f_d transient':>14}  {'rel. diff':>10}  "
             f"{'zeta modal':>10}  {'zeta transient':>14}  {'diff':>10}  verdict"
@@ -186,7 +190,7 @@ class Verification:
         for c in self.comparisons:
             cells = [f"{'' if c.mode is None else c.mode:>4}"]
             for value in (c.modal, c.identified):
-                cells.append(f"{'':>14}" if value is None else f"{abs(value.imag) / (2 * np.pi):>14.8g}")
+                cells.append(f"{'':>14}" if value is None else f"{_frequency_cell(value):>14}")
             cells.append(f"{'':>10}" if c.frequency_error is None else f"{c.frequency_error:>10.2e}")
             for value, width in ((c.modal, 10), (c.identified, 14)):
                 cells.append(f"{'':>{width}}" if value is None else f"{float(damping_ratio(value)):>{width}.6f}")
@@ -195,6 +199,13 @@ class Verification:
         if self.period is not None:
             rows.append(f"period from the velocity's zero crossings: {self.period:.8g} s")
         return "\n".join(rows)
+
+
+def _frequency_cell(value):
+    """The damped frequency [Hz] of an oscillatory mode; ``real <lambda>`` [1/s] of a real one."""
+    if value.imag == 0:
+        return f"real {value.real:.6g}"
+    return f"{abs(value.imag) / (2 * np.pi):.8g}"
 
 
 def _shown_modes(identified, step, window):

@@ -269,6 +269,9 @@ def test_integrator_mode_is_identified(mbs):
     integrator = run.comparisons[0]
     assert integrator.modal.imag == 0 and abs(integrator.frequency_error) <= 1e-6
     assert run.modal.controller_participation[0] > 0.9  # the controller's mode
+    # its row shows lambda [1/s] of both, not a damped frequency of 0 beside a relative difference (issue 22)
+    row = run.table().splitlines()[2].split()
+    assert row[1:5] == ["real", f"{integrator.modal.real:.6g}", "real", f"{integrator.identified.real:.6g}"]
 
 
 def test_a_mode_the_start_does_not_excite_is_reported_with_its_reason(mbs):
