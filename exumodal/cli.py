@@ -209,6 +209,8 @@ def modes_json(result):
         ``backward_error``, ``condition_number``, ``error_bound`` [1/s]
         (null where infinite), ``log_decrement`` (null where infinite: a
         real eigenvalue), ``whirl`` (``"forward"``, ``"backward"`` or ``""``),
+        ``controller_participation`` (the controller states' share of the
+        mode, as the table's column; null without controller states),
         ``shape``: [re, im] per coordinate), ``band``
         (a sparse solve's disk where every eigenvalue was found: ``center``
         [re, im] and ``radius`` [1/s], ``count``, ``check``; null for the dense
@@ -226,9 +228,10 @@ def modes_json(result):
             error_bound=bound if math.isfinite(bound) else None,
             log_decrement=decrement if math.isfinite(decrement) else None,
             whirl=whirl,
+            controller_participation=share,
             shape=[[entry.real, entry.imag] for entry in shape],
         )
-        for kind, value, f_n, f_d, zeta, error, condition, bound, decrement, whirl, shape in zip(
+        for kind, value, f_n, f_d, zeta, error, condition, bound, decrement, whirl, share, shape in zip(
             result.kinds,
             result.eigenvalues.tolist(),
             result.natural_frequencies_hz.tolist(),
@@ -239,6 +242,7 @@ def modes_json(result):
             result.error_bounds.tolist(),
             result.log_decrements.tolist(),
             result.whirl,
+            [None] * len(result) if result.controller_participation is None else result.controller_participation.tolist(),
             result.shapes.T.tolist(),
         )
     ]

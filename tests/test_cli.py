@@ -609,3 +609,31 @@ def test_modes_json_condition_number_of_one_dof_is_tisseurs_closed_form(tmp_path
     assert_allclose(kappa, math.sqrt((1 + zeta) / (1 - zeta)), rtol=1e-12)  # the two closed forms agree
     assert_allclose(mode["condition_number"], kappa, rtol=1e-12)
     assert mode["error_bound"] >= kappa * size * mode["backward_error"]
+
+
+def test_modes_json_has_the_controller_participation_the_table_shows(tmp_path, mbs):
+    """Issue 22: `modes --json` lacked the table's controller column. A mass held by a PID (its integrator a
+    controller state): per mode the API's controller_participation (1e-12), the integrator's mode above 0.9; without
+    controller states (a PD) the entry is null."""
+    import exumodal
+
+    path = script(
+        tmp_path,
+        """\
+        import exumodal
+        from exumodal.models import one_dof
+
+        def build(mbs):
+            handles = one_dof.build(mbs, k=100.0, force=10.0)
+            exumodal.PIDController(mbs, sensor=handles.marker, kp=44.0, ki=50.0, kd=4.8)
+        """,
+    )
+    done = run("modes", path, "--json", "--at", "static", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    modes = json.loads(done.stdout)["modes"]
+    exumodal.load_model(path).build(mbs)
+    api = exumodal.modal_analysis(mbs, at="static")
+    assert_allclose([mode["controller_participation"] for mode in modes], api.controller_participation, rtol=1e-12)
+    assert max(mode["controller_participation"] for mode in modes) > 0.9
+    plain = json.loads(run("modes", TWO_MASS, "--json", "--at", "static", cwd=tmp_path).stdout)["modes"]
+    assert all(mode["controller_participation"] is None for mode in plain)
