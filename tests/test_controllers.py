@@ -264,3 +264,14 @@ def test_bad_pid_input(mbs):
         exumodal.PIDController(mbs, sensor=marker, kp=1.0, kd=1.0, derivative_filter=-1.0)
     with pytest.raises(exumodal.ParameterError, match="PIDController: the sensor must sense coordinates, not velocities"):
         exumodal.PIDController(mbs, sensor=exumodal.Sensor(marker, rate=True), kp=1.0)
+
+
+def test_a_sensed_coordinate_is_the_displacement_from_the_reference_coordinates(mbs):
+    """README, the tour: a Node1D at referenceCoordinates=[0.5] held by a PD with reference=0.5 settles at position 1.0
+    (displacement 0.5): the sensed coordinate and its reference are displacements, as Exudyn stores the coordinate."""
+    node = mbs.AddNode(Node1D(referenceCoordinates=[0.5]))
+    mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=1.0))
+    exumodal.PDController(mbs, sensor=mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0)), kp=100.0, kd=20.0, reference=0.5)
+    mbs.Assemble()
+    lin = exumodal.linearize(mbs, at="static")
+    assert_allclose(mbs.GetNode(node)["referenceCoordinates"][0] + lin.coordinates[0], 1.0, rtol=1e-12)
