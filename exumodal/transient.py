@@ -119,6 +119,10 @@ def _node_sensors(mbs):
     return sensors
 
 
+# a failed run whose largest |coordinate| grew by more than this factor from its first percent is said to diverge
+_DIVERGED = 1e6
+
+
 def _settings(base, t_end, steps, spectral_radius):
     if base is None:
         settings = exu.SimulationSettings()
@@ -287,6 +291,16 @@ def _solve_block(mbs, settings, start, steps, step):
     mbs.systemData.SetODE2Coordinates_tt(coordinates=mbs.sys["dynamicSolver"].GetAAlgorithmic(), configuration=initial)
     integration.generalizedAlpha.computeInitialAccelerations = False
     return None, None
+
+
+def _divergence(history):
+    """(largest |coordinate| in the run's first percent, at its end) where it grew by more than :data:`_DIVERGED`
+    (or became infinite), else None."""
+    largest = np.abs(history.coordinates).max(axis=1)
+    first = largest[: max(1, len(largest) // 100)].max()
+    if np.isfinite(largest[-1]) and largest[-1] <= _DIVERGED * max(first, np.finfo(float).tiny):
+        return None
+    return first, largest[-1]
 
 
 def simulate(
@@ -477,6 +491,11 @@ def simulate(
             stream.disconnect()  # flushes and writes the footer: the file is complete, also after a failure
     if failure is not None:
         message = f"{owner}: at t = {failed_at:.6g} s (after {len(history)} recorded steps): {failure}"
+        if len(history) > 1 and (growth := _divergence(history)) is not None:
+            message += (
+                f"; before it the largest |coordinate| grew from {growth[0]:.3g} (the run's first percent) to "
+                f"{growth[1]:.3g}: the model diverges (an unstable mode? exumodal modes tells)"
+            )
         if failed_at <= step * (1 + 1e-9) and solver_settings.timeIntegration.newton.residualMode == 0:
             message += (
                 "; at the first step: a model with very stiff elements (a beam's axial stiffness) may need Newton "

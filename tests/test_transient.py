@@ -307,3 +307,21 @@ def test_progress_bar(mbs, capsys):
     simulate(mbs, 1.0)
     simulate(mbs, 1.0, progress=False)
     assert capsys.readouterr().err == ""
+
+
+def test_a_diverging_run_says_so_without_numpy_overflow_warnings(mbs, tmp_path):
+    """Issue 22: a diverging transient showed only numpy's "overflow encountered in cast" (Rerun's 32-bit floats).
+    The mass held by a PD of negative gains (kp = -50, kd = -20 on k = 100: lambda^2 - 20 lambda + 50 = 0, a real
+    root 17.07 1/s) grows as e^(17.07 t) until Exudyn's solver fails: the error says how far it grew, and logging
+    the run to Rerun raises no RuntimeWarning."""
+    import warnings
+
+    one_dof.build(mbs, k=100.0, kp=-50.0, kd=-20.0, force=10.0)
+    mbs.Assemble()
+    assert_allclose(max(exumodal.modal_analysis(mbs, at="static").eigenvalues.real), 10.0 + np.sqrt(50.0), rtol=1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with pytest.raises(exumodal.SimulationError, match=r"the largest \|coordinate\| grew from .* \(the run's first percent\) to .*e\+\d+: the model diverges") as failure:
+            simulate(mbs, 40.0, rrd=tmp_path / "diverging.rrd")
+    assert 10.0 < failure.value.time < 40.0
+    assert rrd_verifies(tmp_path / "diverging.rrd")  # complete, also after the failure

@@ -64,7 +64,15 @@ class RunLog:
         self.rows = 0  # rows logged so far
 
     def send(self, block, last=False):
-        """Log the next rows of the run (a :class:`exumodal.TimeHistory`); ``last``: the run's final block."""
+        """Log the next rows of the run (a :class:`exumodal.TimeHistory`); ``last``: the run's final block.
+
+        Rerun stores 32-bit floats: a diverging run's values beyond their range are stored as infinite, without
+        numpy's overflow warning (the run's error says how far it grew).
+        """
+        with np.errstate(over="ignore"):
+            self._send(block, last)
+
+    def _send(self, block, last):
         self.signals.send(block)
         if self.scene is not None and len(block):
             rows = np.arange(len(block))
