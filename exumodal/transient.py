@@ -338,7 +338,9 @@ def simulate(
         to it on the first call and reused afterwards; with a Rerun output,
         a marker per kinematic-tree link as well.
     t_end : float
-        End time [s]; a whole multiple of ``step``.
+        End time [s]. Where it is not a whole multiple of ``step``, the run
+        goes on to the first step after it (``history.time[-1]``): every
+        step has the size asked for.
     step : float, optional
         Time step [s], default 5e-4 (the reference's).
     rrd : str or os.PathLike, optional
@@ -418,8 +420,9 @@ def simulate(
     if spectral_radius > 1.0:
         raise ParameterError(f"{owner}: spectral_radius must be in [0, 1], got {spectral_radius}")
     steps = round(t_end / step)
-    if steps < 1 or not math.isclose(steps * step, t_end, rel_tol=1e-9):
-        raise ParameterError(f"{owner}: t_end must be a whole multiple of step, got t_end={t_end}, step={step}")
+    if steps < 1 or not math.isclose(steps * step, t_end, rel_tol=1e-9):  # to the first step at or after t_end
+        steps = math.ceil(t_end / step)
+        t_end = steps * step
     if rrd is not None and recording is not None:
         raise InputTypeError(f"{owner}: give rrd or recording, not both")
     if recording is not None:

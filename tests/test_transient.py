@@ -168,10 +168,20 @@ def test_rerun_off_is_reported(mbs, tmp_path, monkeypatch):
     assert len(history) == 201 and not path.exists()
 
 
+def test_an_end_between_steps_runs_to_the_next_step(mbs):
+    """Issue 22: --step 3e-4 --t-end 10 was refused (10 / 3e-4 is no whole number). Now the run takes steps of 3e-4
+    to the first one after t_end: 33334 steps, to 10.0002 s, every one of the size asked for."""
+    one_dof.build(mbs, k=100.0, force=10.0)
+    mbs.Assemble()
+    history = simulate(mbs, 10.0, step=3e-4)
+    assert len(history) == 33335
+    assert_allclose(np.diff(history.time), 3e-4, rtol=1e-9)
+    assert_allclose(history.time[-1], 33334 * 3e-4, rtol=1e-12)
+
+
 @pytest.mark.parametrize(
     "kwargs, error, message",
     [
-        (dict(t_end=1.0, step=0.3), exumodal.ParameterError, "t_end must be a whole multiple of step"),
         (dict(t_end=-1.0), exumodal.ParameterError, "simulate: t_end must be > 0, got -1.0"),
         (dict(t_end=1.0, step=0.0), exumodal.ParameterError, "simulate: step must be > 0, got 0.0"),
         (dict(t_end="1"), exumodal.InputTypeError, "simulate: t_end must be a real number"),
@@ -190,7 +200,7 @@ def test_rerun_off_is_reported(mbs, tmp_path, monkeypatch):
         (dict(t_end=1.0, entity=3), exumodal.InputTypeError, r"simulate: entity must be a Rerun entity path \(a str such as 'one_dof/VI'\), got 3 \(int\)"),
     ],
     ids=[
-        "not-multiple", "negative-time", "zero-step", "string-time", "spectral-radius", "rrd-and-recording", "recording-not-a-stream",
+        "negative-time", "zero-step", "string-time", "spectral-radius", "rrd-and-recording", "recording-not-a-stream",
         "modal-at-scalar", "modal-at-string", "modal-at-none", "scene-rate-zero", "progress-string", "entity-empty", "entity-slashes",
         "entity-space", "entity-double-slash", "entity-int",
     ],
