@@ -488,9 +488,9 @@ def _fit(grid, y, poles):
     Returns the poles' coefficients (one row per pole, at the window's
     start), the residual ||misfit|| / ||signals - offsets||, each pole's
     share of the signals (the Frobenius norm of its term over the grid) and
-    the misfit's Frobenius norm: with all poles of the model order in, the
-    noise; a pole whose share is below it is not told apart from noise. A growing pole's column is scaled to 1
-    at its largest, so that a spurious one cannot overflow.
+    the misfit's Frobenius norm (with all poles of the model order in, the
+    noise). A growing pole's column is scaled to 1 at its largest, so that a
+    spurious one cannot overflow.
     """
     exponents = np.outer(grid, np.log(poles.astype(complex)))
     growth = np.maximum(exponents.real.max(axis=0), 0.0)

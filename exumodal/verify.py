@@ -4,10 +4,10 @@ from dataclasses import dataclass
 import itertools
 
 import numpy as np
-import scipy.linalg
 import scipy.optimize
 
 from .eigen import solve_modes
+from .eigen.dense import constraint_basis
 from .errors import ModelError
 from .identify import identify_modes, zero_crossing_period
 from .linearize import coordinate_labels, coordinate_names, linearize, spins
@@ -231,9 +231,7 @@ def independent_channels(lin):
     other velocities depend on these; at an amplitude a they add the
     constraints' curvature, harmonics of relative size a, to the signals.
     """
-    jacobian, to_model = np.asarray(lin.constraint_jacobian), np.asarray(lin.to_model)
-    free = scipy.linalg.null_space(jacobian) if len(jacobian) else np.eye(to_model.shape[1])
-    return np.linalg.pinv(to_model).T @ free
+    return np.linalg.pinv(np.asarray(lin.to_model)).T @ constraint_basis(np.asarray(lin.constraint_jacobian))
 
 
 def modal_excitation(modal, deviation, velocities, weights):
@@ -304,8 +302,7 @@ def compare(modal, identified, step, window, excitation=None):
         distance = np.abs(shown[None, :] - values[:, None]) / np.abs(values)[:, None]
         pairs = [(i, j) for i, j in zip(*scipy.optimize.linear_sum_assignment(distance)) if distance[i, j] <= _PAIRING]
     paired_modal, paired_shown = {i for i, _ in pairs}, {j for _, j in pairs}
-    fast = lambda value: _too_fast(value, step)  # noqa: E731
-    comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=complex(shown[j]), reason=fast(predicted[i][1])) for i, j in pairs]
+    comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=complex(shown[j]), reason=_too_fast(predicted[i][1], step)) for i, j in pairs]
     comparisons += [
         ModeComparison(mode=number, modal=value, identified=None, reason=_missing_reason(value, step, window, None if excitation is None else excitation[number - 1]))
         for i, (number, value) in enumerate(predicted)
