@@ -286,9 +286,11 @@ def compare(modal, identified, step, window, excitation=None):
     Returns
     -------
     tuple of ModeComparison
-        Modal and identified modes paired by an assignment of least relative
-        distance |lambda_identified - lambda_modal| / |lambda_modal|; pairs
-        more than 10 % apart are two modes, each reported alone. A
+        Modal and identified modes paired by an assignment: the most pairs
+        within 10 % relative distance |lambda_identified - lambda_modal| /
+        |lambda_modal|, of least total distance among those; modes further
+        apart are reported alone (a spurious mode does not shift the pairing
+        of the others). A
         transient-only mode within 1e-2 of the sum of two or three paired
         modes (or their conjugates), and weaker than a tenth of the weakest
         of them, is their harmonic. Sorted by frequency.
@@ -300,7 +302,9 @@ def compare(modal, identified, step, window, excitation=None):
     if predicted and len(shown):
         values = np.array([value for _, value in predicted])
         distance = np.abs(shown[None, :] - values[:, None]) / np.abs(values)[:, None]
-        pairs = [(i, j) for i, j in zip(*scipy.optimize.linear_sum_assignment(distance)) if distance[i, j] <= _PAIRING]
+        # pairs too far apart cost more than all near ones together: the most near pairs, then the least distance
+        cost = np.where(distance <= _PAIRING, distance, 1.0 + _PAIRING * min(distance.shape))
+        pairs = [(i, j) for i, j in zip(*scipy.optimize.linear_sum_assignment(cost)) if distance[i, j] <= _PAIRING]
     paired_modal, paired_shown = {i for i, _ in pairs}, {j for _, j in pairs}
     comparisons = [ModeComparison(mode=predicted[i][0], modal=predicted[i][1], identified=complex(shown[j]), reason=_too_fast(predicted[i][1], step)) for i, j in pairs]
     comparisons += [

@@ -14,8 +14,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 import exumodal
+from exumodal.identify import IdentifiedModes
 from exumodal.models import chain, one_dof
-from exumodal.verify import DAMPING_TOLERANCE, FREQUENCY_TOLERANCE, ModeComparison, Verification, verify
+from exumodal.verify import DAMPING_TOLERANCE, FREQUENCY_TOLERANCE, ModeComparison, Verification, compare, verify
 
 SCENARIOS = {s.name: s for s in one_dof.TABLE1}
 FEDEM_PERIODS = {"I": 0.6285, "II": 0.9475, "III": 0.5240, "IV": 0.5490, "V": 0.5345, "VI": 0.6045}
@@ -296,3 +297,23 @@ def test_an_integrator_too_slow_for_the_window_is_missing_with_its_reason(mbs):
     (slow,) = [c for c in run.comparisons if c.identified is None]
     assert slow.verdict == "too slow for the window: |lambda| T = 0.088 < 0.1 (a longer run shows it)"
     assert run.agrees and run.unchecked == (slow,)
+
+
+def test_a_spurious_mode_does_not_shift_the_pairing_of_the_others(mbs):
+    """The transient shows modes 2 and 3 of a 3-mass chain exactly, misses mode 1 and shows a spurious mode at 30 rad/s.
+    Pairing each modal mode with its nearest is right: 2 and 3 agree, 1 is missing, 30 rad/s is unpredicted. Before
+    issue 21 the assignment minimized the summed distance over all pairs, far ones included: shifting the three by one
+    (1 with 2, 2 with 3, 3 with the spurious one; 1.80 + 0.45 + 0.66) cost less than pairing 1 with the spurious
+    one (5.7), and every pair was then too far apart: three modes "MISSING", three "UNPREDICTED" (the meshed mast in a
+    2 s window)."""
+    chain.build(mbs, n=3, force=0.0)
+    modal = exumodal.modal_analysis(mbs)
+    spurious = complex(-0.1, 30.0)
+    shown = np.array([*modal.eigenvalues[1:], spurious])
+    identified = IdentifiedModes(eigenvalues=shown, amplitudes=np.ones((3, 1)), singular_values=np.ones(8), residual=1e-12)
+    comparisons = compare(modal, identified, step=1e-3, window=10.0)
+    verdicts = {c.mode: c.verdict for c in comparisons if c.mode is not None}
+    assert verdicts[2] == verdicts[3] == "agrees"
+    assert verdicts[1].startswith("MISSING")
+    (unpredicted,) = [c for c in comparisons if c.mode is None]
+    assert unpredicted.identified == spurious
