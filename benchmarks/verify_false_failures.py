@@ -10,7 +10,7 @@ per model family (runs, false failures) and each failing run's settings and rows
 - the cart-pendulum of models/cart_pendulum.py, the cart pushed at 1e-4 to 1e-2 m/s;
 - the radar's meshed mast (models/radar.py, 2 elements), both references stepped by 1e-6 or 1e-5 rad;
 - Table 1's six scenarios (models/one_dof.py), F = 10 N;
-- the loaded ANCF cantilever of tests/test_static_search.py (8 elements, 0.1 N at its tip, Newton on increments)
+- the loaded ANCF cantilever of tests/test_static_search.py (8 elements, 0.1 N at its tip, full Newton on increments)
   with numerical damping of the modes its step does not resolve.
 """
 
@@ -48,9 +48,8 @@ def _scenario(scenario):
 
 def _beam_settings():
     settings = exu.SimulationSettings()
-    settings.timeIntegration.newton.useModifiedNewton = True
+    settings.timeIntegration.newton.useModifiedNewton = False  # on increments, full Newton (README)
     settings.timeIntegration.newton.residualMode = 1
-    settings.timeIntegration.newton.relativeTolerance = 1e-9
     return settings
 
 

@@ -288,8 +288,9 @@ def _newton_settings(arguments):
     settings = exu.SimulationSettings()
     settings.timeIntegration.verboseMode = 0
     newton = settings.timeIntegration.newton
-    newton.useModifiedNewton = True  # as simulate's own defaults
     newton.residualMode = arguments.newton_residual_mode
+    # simulate's own default is modified Newton; its small increments are no small error (simulate's AccuracyWarning)
+    newton.useModifiedNewton = newton.residualMode == 0
     if arguments.newton_tolerance is not None:
         newton.relativeTolerance = positive_number("--newton-tolerance", "RTOL", arguments.newton_tolerance)
     return settings
@@ -561,7 +562,7 @@ def _parser():
     check.add_argument("--spectral-radius", type=float, default=1.0, metavar="R", help="generalized-alpha spectral radius in [0, 1] (default 1: no numerical damping)")
     check.add_argument(
         "--newton-residual-mode", type=int, choices=[0, 1], default=0, metavar="MODE",
-        help="Exudyn's Newton convergence test: 0 on the residual (default), 1 on the increments (very stiff elements: beams)",
+        help="Exudyn's Newton convergence test: 0 on the residual (default), 1 on the increments, with full Newton (very stiff elements: beams)",
     )
     check.add_argument("--newton-tolerance", type=float, metavar="RTOL", help="Exudyn's Newton relative tolerance of the transient (default Exudyn's, 1e-8)")
     check.add_argument("--rrd", metavar="PATH", help="write the transient to this Rerun file")

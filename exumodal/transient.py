@@ -17,7 +17,7 @@ from tqdm import tqdm
 from .checks import positive_number, real_number
 from .controllers import controllers_of
 from .eigen import solve_modes
-from .errors import InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
+from .errors import AccuracyWarning, InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
 from .linearize import consistent_initial_state, coordinate_labels, coordinate_names, initial_first_order_rates, linearize
 from .rerun import RunLog, entity_path, open_file, recording_stream, rerun_enabled
 from .tracking import in_track_order
@@ -131,6 +131,16 @@ def _settings(base, t_end, steps, spectral_radius):
         settings.timeIntegration.newton.useModifiedNewton = True
     elif isinstance(base, exu.SimulationSettings):
         settings = copy.deepcopy(base)
+        newton = settings.timeIntegration.newton
+        if newton.useModifiedNewton and newton.residualMode == 1:
+            warnings.warn(
+                "simulate: modified Newton (useModifiedNewton = True) converges slowly, and with its test on the "
+                "increments (residualMode = 1) it stops where an increment is small, not the error: the run can be off "
+                "by far more than the tolerance (1e-2 of the velocities of an 8-element ANCF cantilever at "
+                "relativeTolerance 1e-9); set settings.timeIntegration.newton.useModifiedNewton = False",
+                AccuracyWarning,
+                stacklevel=3,
+            )
     else:
         raise InputTypeError(f"simulate: settings must be an exudyn.SimulationSettings, got {type(base).__name__}")
     integration = settings.timeIntegration
@@ -370,7 +380,10 @@ def simulate(
     settings : exudyn.SimulationSettings, optional
         Solver settings to start from (copied), e.g. Newton tolerances: a
         model with very stiff elements may need
-        ``timeIntegration.newton.residualMode = 1``. exumodal sets the start
+        ``timeIntegration.newton.residualMode = 1`` with full Newton,
+        ``useModifiedNewton = False`` (Exudyn's default is modified Newton,
+        whose small increments are no small error: an AccuracyWarning says
+        so). exumodal sets the start
         and end time, the number of steps, a constant step, the spectral
         radius, the sensors' write period and no solution file. Default:
         quiet, modified Newton, Exudyn's defaults otherwise.
@@ -502,8 +515,8 @@ def simulate(
         if failed_at <= step * (1 + 1e-9) and solver_settings.timeIntegration.newton.residualMode == 0:
             message += (
                 "; at the first step: a model with very stiff elements (a beam's axial stiffness) may need Newton "
-                "convergence on increments, settings.timeIntegration.newton.residualMode = 1 (on the command line "
-                "--newton-residual-mode 1), or a smaller step"
+                "convergence on increments, settings.timeIntegration.newton.residualMode = 1 with full Newton "
+                "(useModifiedNewton = False; on the command line --newton-residual-mode 1), or a smaller step"
             )
         raise SimulationError(message, failed_at) from cause
     return history

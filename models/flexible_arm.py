@@ -66,9 +66,10 @@ forces (between 1e-7 and 1e-6 N for the default arm, EA = 5e6 N) far above
 Exudyn's default Newton ``absoluteTolerance`` of 1e-10 N, and for small
 motions also above ``relativeTolerance`` times the initial residual: the
 implicit solver then never "converges" and fails. Use ``newton.residualMode =
-1`` (convergence on the coordinate increments) or raise
-``newton.absoluteTolerance``, e.g. ``exumodal.simulate(mbs, t_end,
-settings=settings)`` with such ``settings``.
+1`` (convergence on the coordinate increments) with full Newton,
+``newton.useModifiedNewton = False`` (modified Newton's small increments are
+no small error), or raise ``newton.absoluteTolerance``, e.g.
+``exumodal.simulate(mbs, t_end, settings=settings)`` with such ``settings``.
 """
 
 from dataclasses import dataclass

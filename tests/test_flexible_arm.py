@@ -358,6 +358,7 @@ def unstable_transient():
     settings.timeIntegration.verboseMode = 0
     # the stiff axial/shear terms put the force residual's round-off above absoluteTolerance: converge on increments
     settings.timeIntegration.newton.residualMode = 1
+    settings.timeIntegration.newton.useModifiedNewton = False  # modified Newton's small increments are no small error
     history = exumodal.simulate(mbs, END_TIME, step=STEP, settings=settings)  # spectral radius 1: no numerical damping
     container.Reset()
     return history.time, history.coordinates[:, history.column(f"node{int(arm.tip_node)}/q1")]

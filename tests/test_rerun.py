@@ -54,7 +54,8 @@ def rotation_z(angle):
 def arm_settings():
     settings = exu.SimulationSettings()
     settings.timeIntegration.verboseMode = 0
-    settings.timeIntegration.newton.residualMode = 1  # the beam's stiff axial terms (models/flexible_arm.py)
+    settings.timeIntegration.newton.residualMode = 1  # the beam's stiff axial terms (models/flexible_arm.py) ...
+    settings.timeIntegration.newton.useModifiedNewton = False  # ... with full Newton: small increments, small error
     return settings
 
 

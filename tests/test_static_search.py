@@ -180,18 +180,15 @@ def test_a_cart_pendulum_released_from_an_angle_hangs_at_static(mbs):
 
 def test_a_transient_that_fails_at_its_first_step_names_the_setting_to_try(mbs, tmp_path):
     """The stiff beam's transient fails at its first step with Exudyn's default Newton test (on the residual); the
-    error names residualMode = 1 and the command line's option, with which `exumodal verify` runs the transient."""
+    error names residualMode = 1 with full Newton and the command line's option, with which `exumodal verify` agrees
+    (issue 21's acceptance: the loaded cantilever from the command line, 2 s, its unresolved modes damped)."""
     from exumodal.cli import main
 
     cantilever(mbs, **CANTILEVER)
-    with pytest.raises(exumodal.SimulationError, match=r"at the first step: .*residualMode = 1 \(on the command line --newton-residual-mode 1\)"):
+    with pytest.raises(exumodal.SimulationError, match=r"at the first step: .*residualMode = 1 with full Newton \(useModifiedNewton = False; on the command line --newton-residual-mode 1\)"):
         exumodal.simulate(mbs, 0.01, step=1e-4)
     script = tmp_path / "beam.py"
     script.write_text("from test_static_search import CANTILEVER, cantilever\n\n\ndef build(mbs):\n    cantilever(mbs, **CANTILEVER)\n")
-    arguments = ["verify", str(script), "--t-end", "0.01", "--step", "1e-4", "--json"]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", exumodal.NonEquilibriumWarning)
-        # here only the run: the beam's identification in a 10 ms window is README's Limits (verify on a wide band)
-        warnings.simplefilter("ignore", exumodal.AccuracyWarning)
-        assert main(arguments) == 2  # the first step fails
-        assert main([*arguments, "--newton-residual-mode", "1", "--newton-tolerance", "1e-9"]) in (0, 1)  # it runs
+    arguments = ["verify", str(script), "--t-end", "2", "--step", "1e-4", "--spectral-radius", "0.9"]
+    assert main(arguments) == 2  # the first step fails
+    assert main([*arguments, "--newton-residual-mode", "1"]) == 0

@@ -243,6 +243,36 @@ def test_settings_are_copied_and_used(mbs):
         simulate(mbs, 1.0, settings={})
 
 
+def beam_settings(*, modified, tolerance):
+    """Newton converging on the increments (residualMode 1), modified or full, at a relative tolerance."""
+    settings = exu.SimulationSettings()
+    settings.timeIntegration.verboseMode = 0
+    newton = settings.timeIntegration.newton
+    newton.residualMode, newton.useModifiedNewton, newton.relativeTolerance = 1, modified, tolerance
+    return settings
+
+
+def test_modified_newton_on_increments_is_warned_and_off_by_more_than_its_tolerance():
+    """The loaded ANCF cantilever of test_static_search.py, 0.2 s: with modified Newton and the test on increments
+    (the flexible-body settings the README recommended before issue 21) the velocities are 4.7e-4 off those of full
+    Newton at 1e-12 (1.1e-2 after 3 s, which made verify fail in 4 of 8 runs), though the tolerance is 1e-9: a small
+    increment of a slowly converging iteration is no small error. simulate warns; full Newton at 1e-9 is the 1e-12
+    run."""
+    from test_static_search import CANTILEVER, cantilever
+
+    def velocities(settings):
+        mbs = exu.SystemContainer().AddSystem()
+        cantilever(mbs, **CANTILEVER)
+        return simulate(mbs, 0.2, 1e-4, spectral_radius=0.9, settings=settings).velocities
+
+    reference = velocities(beam_settings(modified=False, tolerance=1e-12))
+    with pytest.warns(exumodal.AccuracyWarning, match=r"useModifiedNewton = False"):
+        modified = velocities(beam_settings(modified=True, tolerance=1e-9))
+    full = velocities(beam_settings(modified=False, tolerance=1e-9))
+    assert np.linalg.norm(modified - reference) > 1e-4 * np.linalg.norm(reference)
+    assert np.linalg.norm(full - reference) < 1e-8 * np.linalg.norm(reference)
+
+
 @pytest.mark.parametrize("spectral_radius", [1.0, 0.0, 0.5], ids=["trapezoidal", "rho-0", "rho-0.5"])
 def test_blocks_continue_the_run(monkeypatch, spectral_radius):
     """A run integrated in blocks (each from the previous one's end state and algorithmic accelerations) equals the run in one block.

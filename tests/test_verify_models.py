@@ -13,7 +13,9 @@ References written here, independent of exumodal:
 - the cart-pendulum (models/cart_pendulum.py): omega^2 = g (M + m) / (M L), the cart's drift a double zero;
 - the two-link arm (tests/two_link_arm.py): its joint-space Jacobian from Exudyn's own accelerations
   (test_controllers.py checks the arm's modes against it); here the transient near its equilibrium;
-- a large motion of the same arm disagrees, and its harmonics are named.
+- a large motion of the same arm disagrees, and its harmonics are named;
+- the loaded ANCF cantilever (tests/test_static_search.py): Euler-Bernoulli's clamped-free roots beta_i L = 1.8751,
+  4.6941, 7.8548, omega_i = (beta_i L)^2 sqrt(EI / (mu L^4)) (Meirovitch, Elements of Vibration Analysis, 1986).
 
 Where the prediction is wrong, verify disagrees: test_cli.py's test_verify_exposes_a_controller_the_linearization_
 cannot_see (a PD written as a load user function with an undeclared dependency: exit 1).
@@ -26,6 +28,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 import two_link_arm
+from test_static_search import CANTILEVER, cantilever
 from exumodal.models import cart_pendulum, hinged_box
 
 #: the trapezoidal rule's period error at the default step and the nonlinearity of a 0.01 rad swing (seen 7.7e-6)
@@ -118,3 +121,21 @@ def test_a_large_motion_of_the_arm_disagrees_and_names_its_harmonics(mbs):
     assert len(third) == 1, run.table()
     assert abs(third[0].identified - 3 * rows[1].identified) <= 1e-2 * abs(3 * rows[1].identified)
     assert third[0].verdict == "harmonic of modes 1 + 1 + 1 (the model's nonlinearity)"
+
+
+def test_the_loaded_cantilever_with_the_flexible_body_settings(mbs):
+    """8 ANCF elements under a 0.1 N tip load, 2 s at 1e-4 s, the modes the step does not resolve damped (spectral
+    radius 0.8), Newton on increments with full Newton (README): its first three modes are Euler-Bernoulli's (the
+    8 elements' discretization error 1e-3), and the transient agrees with every mode the step resolves (1 to 7, up
+    to 160 Hz). Before issue 21 the flexible-body settings had modified Newton, whose transient was 1e-2 off (4 of
+    8 runs failed)."""
+    cantilever(mbs, **CANTILEVER)
+    settings = exu.SimulationSettings()
+    settings.timeIntegration.newton.residualMode = 1
+    settings.timeIntegration.newton.useModifiedNewton = False
+    run = exumodal.verify(mbs, 2.0, 1e-4, spectral_radius=0.8, settings=settings)
+    c = CANTILEVER
+    beam = np.sqrt(c["bending_stiffness"] / (c["mass_per_length"] * c["length"] ** 4))
+    assert_allclose(run.modal.natural_frequencies[:3], np.array([1.8751, 4.6941, 7.8548]) ** 2 * beam, rtol=1e-3)
+    assert run.agrees, run.table()
+    assert [c.mode for c in run.comparisons if c.agrees] == list(range(1, 8)), run.table()
