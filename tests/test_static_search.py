@@ -9,8 +9,6 @@ position by a PD on its angle: kp (theta_ref - theta) = m g d sin(theta) (scipy'
 (kp + m g d cos(theta)) / I_pivot.
 """
 
-import warnings
-
 import exudyn as exu
 import numpy as np
 import pytest
