@@ -7,7 +7,9 @@ from .errors import (
     AccuracyWarning,
     ClosedLoopWarning,
     DroppedVelocitiesWarning,
+    ExecutorWarning,
     ExumodalError,
+    FailedPointsWarning,
     InputTypeError,
     ModelError,
     NonEquilibriumWarning,
@@ -16,6 +18,7 @@ from .errors import (
     RerunDisabledWarning,
     SaturationWarning,
     SimulationError,
+    SweepError,
 )
 from .identify import identify_modes, zero_crossing_period
 from .linearize import CoordinateLabel, LinearizedSystem, OperatingPoint, find_operating_point, linearize
@@ -35,7 +38,9 @@ __all__ = [
     "ClosedLoopWarning",
     "DroppedVelocitiesWarning",
     "CoordinateLabel",
+    "ExecutorWarning",
     "ExumodalError",
+    "FailedPointsWarning",
     "InputTypeError",
     "LinearizedSystem",
     "ModalResult",
@@ -52,6 +57,7 @@ __all__ = [
     "SerialExecutor",
     "SimulationError",
     "StateSpaceController",
+    "SweepError",
     "SweepFailure",
     "SweepResult",
     "TimeHistory",

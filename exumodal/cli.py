@@ -32,7 +32,7 @@ from .rerun import log_modes, log_sweep
 from .rerun import streams as rerun_logging
 from .checks import nonnegative_number, positive_integer, positive_number
 from .eigen import modal_analysis
-from .errors import ExumodalError, InputTypeError, OutputPathError, ParameterError, one_line
+from .errors import ExumodalError, FailedPointsWarning, InputTypeError, OutputPathError, ParameterError, one_line
 from .linearize import STATIC_ADVICE
 from .scripts import build_model, builder_parameters, load_model, script_line
 from .sweep import default_executor, sweep
@@ -479,16 +479,18 @@ def _sweep(arguments, out):
     count = math.prod(len(values) for values in parameters.values() if isinstance(values, (list, tuple)))
     executor = default_executor(count, initializer=_quiet_worker)
     try:
-        result = sweep(
-            arguments.script,
-            parameters,
-            n_modes=n_modes,
-            at=arguments.at,
-            linearize_options=None if arguments.rotation_frame is None else dict(rotation_frame=arguments.rotation_frame),
-            executor=executor,
-            boundary_tolerance=tolerance,
-            progress=False if arguments.quiet else None,
-        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FailedPointsWarning)  # each failure is listed below
+            result = sweep(
+                arguments.script,
+                parameters,
+                n_modes=n_modes,
+                at=arguments.at,
+                linearize_options=None if arguments.rotation_frame is None else dict(rotation_frame=arguments.rotation_frame),
+                executor=executor,
+                boundary_tolerance=tolerance,
+                progress=False if arguments.quiet else None,
+            )
     finally:
         executor.shutdown(cancel_futures=True)
     rrd = None

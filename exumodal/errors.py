@@ -31,6 +31,10 @@ class SimulationError(ExumodalError, RuntimeError):
         self.time = time
 
 
+class SweepError(ExumodalError, RuntimeError):
+    """Every point of a sweep failed (the first failure is named; a sweep with some points left returns them and warns)."""
+
+
 class OutputPathError(ExumodalError, OSError):
     """An output file cannot be written where it was asked for."""
 
@@ -57,6 +61,14 @@ class SaturationWarning(UserWarning):
 
 class RerunDisabledWarning(UserWarning):
     """A Rerun file was asked for while ``RERUN=off`` disables writing it."""
+
+
+class FailedPointsWarning(UserWarning):
+    """Some points of a sweep failed: ``SweepResult.failures`` has each, the others are kept."""
+
+
+class ExecutorWarning(UserWarning):
+    """A sweep's default executor runs its points in another way than a forkserver pool, and says why."""
 
 
 def one_line(message):

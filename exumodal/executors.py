@@ -7,6 +7,7 @@ the system, linearizes it and solves its modes, and returns the modes or the
 error and the warnings it raised, never raising itself.
 """
 
+import ast
 import concurrent.futures
 import importlib
 import multiprocessing
@@ -15,12 +16,13 @@ import pickle
 import sys
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import exudyn as exu
 import threadpoolctl
 
 from .eigen import modal_analysis
-from .errors import InputTypeError, one_line
+from .errors import ExecutorWarning, InputTypeError, one_line
 from .results import ModalResult
 from .scripts import build_model, load_model
 
@@ -153,20 +155,73 @@ def default_executor(count, initializer=None):
     Returns
     -------
     concurrent.futures.Executor
-        A ``ProcessPoolExecutor`` of up to one worker per core (started by
-        forkserver, with exumodal preloaded, where the platform has it; one
-        BLAS thread per worker), or a :class:`SerialExecutor` for a single
-        point or core.
+        A ``ProcessPoolExecutor`` of up to one worker per core, one BLAS
+        thread per worker, or a :class:`SerialExecutor` for a single point
+        or core. The workers are started by forkserver (exumodal preloaded),
+        which imports the main script again in each worker: where that would
+        run the script's work again (a plain script that sweeps outside
+        ``if __name__ == "__main__":``) or find no script (an interactive
+        session, a notebook), they are forked instead (or, without fork, the
+        points run here), with an :class:`~exumodal.ExecutorWarning` saying so.
     """
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     workers = min(cores, count)
     if workers < 2:
         return SerialExecutor()
     methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else methods[0])
-    if context.get_start_method() == "forkserver":
+    method = "forkserver" if "forkserver" in methods else methods[0]
+    if method != "fork" and (unsafe := _main_not_reimportable()) is not None:
+        if "fork" not in methods:
+            warnings.warn(f"sweep: {unsafe}: its points run one after the other in this process (this platform cannot fork)", ExecutorWarning, stacklevel=3)
+            return SerialExecutor()
+        warnings.warn(f"sweep: {unsafe}: its points run in forked worker processes (one BLAS thread each)", ExecutorWarning, stacklevel=3)
+        method = "fork"
+    context = multiprocessing.get_context(method)
+    if method == "forkserver":
         context.set_forkserver_preload(["exumodal"])
     return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(initializer,))
+
+
+def _main_not_reimportable():
+    """Why worker processes that import the main script again would not work, or None where they would.
+
+    They would run its work again where this call comes from the script's
+    top-level code outside an ``if __name__ == "__main__":`` block, and
+    find no functions of it where it has no file.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if path is None:
+        return "the main module has no script file (an interactive session or a notebook), which worker processes started by forkserver would import"
+    frame = sys._getframe(1)
+    while frame is not None and not (frame.f_globals is vars(main) and frame.f_code.co_name == "<module>"):
+        frame = frame.f_back
+    if frame is None:  # not called while the script's top-level code runs
+        return None
+    name = os.path.basename(path)
+    try:
+        statements = ast.parse(Path(path).read_text(), path).body
+    except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
+        return f"{name} cannot be read to see whether its sweep is under `if __name__ == \"__main__\":`"
+    line = frame.f_lineno
+    if any(statement.lineno <= line <= statement.end_lineno and _is_main_guard(statement) for statement in statements):
+        return None
+    return (
+        f"{name} sweeps at line {line} outside `if __name__ == \"__main__\":`; worker processes started by forkserver import "
+        "the script again and would run its sweep again"
+    )
+
+
+def _is_main_guard(statement):
+    """Whether a top-level statement is ``if __name__ == "__main__":`` (either side of the ==)."""
+    if not (isinstance(statement, ast.If) and isinstance(test := statement.test, ast.Compare)):
+        return False
+    if len(test.ops) != 1 or not isinstance(test.ops[0], ast.Eq):
+        return False
+    sides = [test.left, test.comparators[0]]
+    names = [side.id for side in sides if isinstance(side, ast.Name)]
+    constants = [side.value for side in sides if isinstance(side, ast.Constant)]
+    return names == ["__name__"] and constants == ["__main__"]
 
 
 class Runner:

@@ -13,10 +13,11 @@ parameters, never a system:
 - an importable module with ``build`` (``exumodal.models.flexible_arm``) or an
   importable function: sent by name, works with every start method;
 - a function defined in the ``__main__`` script: fine where the workers import
-  that script again (the default ``forkserver`` pool and ``spawn`` do, under
-  ``if __name__ == "__main__":``), or with a ``fork`` pool; a function typed
-  into an interactive session, a lambda or a closure only with ``fork``, Dask
-  (cloudpickle) or :class:`SerialExecutor`.
+  that script again (``forkserver`` and ``spawn`` pools do), or with a
+  ``fork`` pool; a lambda or a closure only with ``fork``, Dask (cloudpickle)
+  or :class:`SerialExecutor`. The default pool forks where the script sweeps
+  outside ``if __name__ == "__main__":`` and in an interactive session or a
+  notebook (:func:`default_executor`), so a plain script needs no guard.
 
 The modes of neighbouring points are tracked (:mod:`exumodal.tracking`):
 along a grid's last axis from point to point, and from the first point of a
@@ -38,7 +39,7 @@ from tqdm import tqdm
 from .boundaries import BOUNDARY_TOLERANCE, brackets_of, boundary_of, refine
 from .checks import positive_number
 from .eigen import check_solve_options
-from .errors import InputTypeError, ParameterError
+from .errors import FailedPointsWarning, InputTypeError, ParameterError, SweepError
 from .executors import Builder, Runner, SerialExecutor, SweepFailure, check_picklable, default_executor, describe
 from .results import Frequencies
 from .scripts import builder_parameters, load_model
@@ -243,6 +244,21 @@ def _warn_once_per_kind(owner, said, count, varying):
         warnings.warn(f"{owner}: at {len(points)} of {count} points ({shown}): {items[0][0]}", category, stacklevel=3)
 
 
+def _say_failures(owner, failures, count):
+    """Raise where every point failed; warn, with their count and the first, where some did."""
+    failed = [failure for failure in failures if failure.index is not None]
+    if len(failed) == count:
+        raise SweepError(f"{owner}: every one of the {count} points failed; the first, {failed[0]}")
+    if failures:
+        bisection = len(failures) - len(failed)
+        counted = [f"{len(failed)} of {count} points"] * bool(failed) + [f"{bisection} bisection point(s)"] * bool(bisection)
+        warnings.warn(
+            f"{owner}: {' and '.join(counted)} failed (SweepResult.failures has each; the others are kept); the first, {failures[0]}",
+            FailedPointsWarning,
+            stacklevel=3,
+        )
+
+
 def _progress(progress, total):
     if progress is not None and not isinstance(progress, bool):
         raise InputTypeError(f"sweep: progress must be True, False or None (on a terminal, for sweeps of more than 2 s), got {progress!r}")
@@ -321,12 +337,16 @@ def sweep(
         solve_modes do not take, before any point is analysed.
     ModelError
         If the model script cannot be loaded.
+    SweepError
+        If every point failed, naming the first failure.
 
     Warns
     -----
     Each kind of warning the points raised (``NonEquilibriumWarning``,
     ``AccuracyWarning``, ...) once, with the number of points and the first
-    few of them.
+    few of them. FailedPointsWarning where some points failed, with their
+    count and the first. ExecutorWarning where the default executor forks
+    its workers or runs the points here (see :func:`default_executor`).
 
     Notes
     -----
@@ -382,6 +402,7 @@ def sweep(
         if own:
             executor.shutdown(cancel_futures=True)
     _warn_once_per_kind(owner, runner.warnings, len(points), _varying(points, axes))
+    _say_failures(owner, failures, len(points))
     order = np.full((len(points), count), -1)
     eigenvalues = np.full((len(points), count), np.nan, dtype=complex)
     for i, (result, point_tracks) in enumerate(zip(results, tracks)):

@@ -197,9 +197,10 @@ def test_a_failing_point_is_reported_and_the_others_kept(executor):
     """k2 = 75 raises in the builder: its failure names the point and the error; the other points are solved, and
     the tracks continue across the gap."""
     k2 = [50.0, 75.0, 100.0, 125.0]
-    result = exumodal.sweep(
-        TWO_OSCILLATORS, {"k2": k2, "k1": 90.0, "fail_at": 75.0}, executor=exumodal.SerialExecutor() if executor == "serial" else None
-    )
+    with pytest.warns(exumodal.FailedPointsWarning, match=r"sweep: 1 of 4 points failed .*; the first, point 1 \(k2=75, k1=90, fail_at=75\)"):
+        result = exumodal.sweep(
+            TWO_OSCILLATORS, {"k2": k2, "k1": 90.0, "fail_at": 75.0}, executor=exumodal.SerialExecutor() if executor == "serial" else None
+        )
     (failure,) = result.failures
     assert failure.index == 1 and failure.point == {"k2": 75.0, "k1": 90.0, "fail_at": 75.0}
     assert "ModelError" in failure.error and "no model for k2 = 75.0" in failure.error and "two_oscillators.py, line" in failure.error
@@ -221,7 +222,8 @@ def test_a_failing_bisection_point_stops_its_boundary(tmp_path):
         "        raise RuntimeError('no model near kp = -100')\n"
         "    return one_dof.build(mbs, k=100.0, c=1.0, kp=kp, force=0.0)\n"
     )
-    result = exumodal.sweep(script, {"kp": [-200.0, 0.0]}, executor=exumodal.SerialExecutor())
+    with pytest.warns(exumodal.FailedPointsWarning, match=r"sweep: 1 bisection point\(s\) failed"):
+        result = exumodal.sweep(script, {"kp": [-200.0, 0.0]}, executor=exumodal.SerialExecutor())
     (boundary,) = result.boundaries
     assert not boundary.refined
     assert boundary.unstable["kp"] <= -110.0 and boundary.stable["kp"] >= -90.0
