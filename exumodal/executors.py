@@ -97,6 +97,8 @@ class _Outcome:
 def _analyse(builder, point, options):
     """Build, linearize and solve one point (in a worker); every error and warning is returned, not raised."""
     result = error = None
+    deprecations = exu.special.deprecations
+    once, deprecations.warnOnce = deprecations.warnOnce, False  # Exudyn says a deprecation once per process: per point
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -106,6 +108,8 @@ def _analyse(builder, point, options):
             result = modal_analysis(mbs, n_modes=options["n_modes"], solve_options=options["solve"], **options["linearize"])
         except Exception as failure:  # any error of the builder, Exudyn or the solve belongs to this point only
             error = f"{type(failure).__name__}: {one_line(failure)}"
+        finally:
+            deprecations.warnOnce = once
     said = tuple((_picklable_category(w.category), str(w.message)) for w in caught)
     return _Outcome(result=result, error=error, warnings=said)
 

@@ -258,6 +258,26 @@ def test_warnings_of_the_points_are_said_once():
         exumodal.sweep(one_dof, {**ONE_DOF, "force": 10.0, "kp": [0.0, 10.0, 20.0]}, executor=exumodal.SerialExecutor())
 
 
+@pytest.mark.parametrize("executor", ["serial", "default"])
+def test_a_deprecation_every_point_meets_is_counted_at_every_point(tmp_path, executor):
+    """Exudyn says a deprecated parameter once per process: in a pool each worker's first point alone saw it, and the
+    sweep said "at 2 of 6 points" where all 6 use it (issue 22). Each point now sees its own uses."""
+    script = tmp_path / "old_mass.py"
+    script.write_text(
+        "from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D\n"
+        "def build(mbs, *, k):\n"
+        "    node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))\n"
+        "    mass = mbs.AddObject(ObjectMass1D(physicsMass=1.0, nodeNumber=node))\n"
+        "    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))\n"
+        "    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))], stiffness=k))\n"
+        "    mbs.Assemble()\n"
+    )
+    stiffness = [100.0, 121.0, 144.0, 169.0, 196.0, 225.0]
+    with pytest.warns(DeprecationWarning, match=r"sweep: at 6 of 6 points .*physicsMass is deprecated"):
+        result = exumodal.sweep(script, {"k": stiffness}, executor=exumodal.SerialExecutor() if executor == "serial" else None)
+    assert_allclose(result.eigenvalues[:, 0], 1j * np.sqrt(stiffness), rtol=1e-12)  # omega = sqrt(k / m), m = 1
+
+
 def test_fixed_and_integer_parameters():
     """An integer axis is bisected over integers: the chain's number of masses is not, but the points say so."""
     result = exumodal.sweep(one_dof, {"kp": range(-120, 0, 30), "c": 1.0, "force": 0.0}, executor=exumodal.SerialExecutor())
