@@ -1,9 +1,11 @@
 """A parameter sweep in Rerun: root locus, Campbell diagram, stability map, and each point's modes.
 
-The sweep's points are a sequence timeline: named after the parameter for a
-sweep over one parameter (its value is the point's index along it), else
-``point`` (the index in ``SweepResult.points``). Scrubbing it moves the
-poles and shows the point's parameters and modal table.
+The sweep's points are a sequence timeline: for a sweep over one parameter
+the parameter itself, so that the Campbell diagram's x axis reads in it
+(times a power of ten where its values are not whole, which the timeline's
+name says: ``kd x 100``), else ``point`` (the index in
+``SweepResult.points``). Scrubbing it moves the poles and shows the point's
+parameters and modal table.
 
 =================================  ==========================================================
 ``<entity>/root_locus/loci``       per tracked mode a line through its eigenvalues and their
@@ -23,6 +25,7 @@ The root locus is drawn in Rerun's 2-D space, whose y axis points down, at
 (Re lambda, -Im lambda) (:func:`complex_plane`): so that +Im is up on the screen.
 """
 
+import numbers
 from os import PathLike
 
 import numpy as np
@@ -40,8 +43,30 @@ STABLE_COLOURS, UNSTABLE_COLOURS, FAILED_COLOUR = ((200, 220, 245), (20, 60, 150
 
 
 def timeline_of(result):
-    """The sweep's timeline: the parameter of a one-parameter grid, else ``"point"``."""
-    return next(iter(result.axes)) if len(result.axes) == 1 else "point"
+    """The sweep's timeline, its name and each point's value on it.
+
+    A one-parameter grid's plots read in its parameter: a sequence timeline
+    holds whole numbers, so its values are the parameter's times the least
+    power of ten (up to 10^6) that makes them whole, or that puts 100 steps
+    between its closest points (rounded), and its name says the factor
+    (``kd x 100``). Else ``point``: the index in ``SweepResult.points``.
+    """
+    ((name, values),) = result.axes.items() if len(result.axes) == 1 else (("point", ()),)
+    if name == "point" or not all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in values):
+        return "point", np.arange(len(result))
+    values = np.asarray(values, dtype=float)
+    exact = next((digits for digits in range(7) if _is_whole(values * 10**digits)), None)
+    if exact is not None:
+        digits, rounded = exact, ""
+    else:  # 100 steps between the closest points
+        digits, rounded = min(6, int(np.ceil(np.log10(100.0 / np.diff(np.unique(values)).min())))), " (rounded)"
+    label = name if digits == 0 else f"{name} x {10**digits}{rounded}"
+    return label, np.round(values * 10**digits).astype(np.int64)
+
+
+def _is_whole(values):
+    """Whether every value is a whole number (to round-off)."""
+    return np.allclose(values, np.round(values), rtol=0.0, atol=1e-9 * max(1.0, float(np.max(np.abs(values)))))
 
 
 def _ramp(fractions, ends):
@@ -81,7 +106,7 @@ def _bounds(values):
     return (left - margin, right + margin), (-height - margin, height + margin)
 
 
-def _log_root_locus(stream, entity, result, timeline, modes):
+def _log_root_locus(stream, entity, result, timeline, positions, modes):
     """The loci, the points and the axes (static), the poles of each point on the timeline; returns the visual bounds."""
     shown = np.isin(np.arange(result.eigenvalues.shape[1]), modes)
     eigenvalues = np.where(shown[None, :], result.eigenvalues, np.nan)
@@ -106,7 +131,7 @@ def _log_root_locus(stream, entity, result, timeline, modes):
         present = np.flatnonzero(np.isfinite(eigenvalues[i]))
         if not present.size:
             continue
-        stream.set_time(timeline, sequence=i)
+        stream.set_time(timeline, sequence=positions[i])
         colours = [PALETTE[mode % len(PALETTE)] for mode in present]
         labels = [f"mode {mode + 1}" for mode in present] + [""] * len(present)  # labels on the upper poles only
         stream.log(f"{entity}/root_locus/poles", rr.Points2D(_conjugates(eigenvalues[i, present]), colors=colours * 2, labels=labels, radii=rr.Radius.ui_points(6.0)))
@@ -114,13 +139,13 @@ def _log_root_locus(stream, entity, result, timeline, modes):
     return bounds
 
 
-def _log_campbell(stream, entity, result, timeline, modes):
+def _log_campbell(stream, entity, result, timeline, positions, modes):
     whirl = result.whirl
     names = []
     for mode in modes:  # a rotor's forward and backward whirl told apart (a mode may change its whirl along the sweep)
         senses = [sense for sense in dict.fromkeys(whirl[:, mode]) if sense]
         names.append(f"mode {mode + 1}" + (f" {'/'.join(senses)}" if senses else ""))
-    index = rr.TimeColumn(timeline, sequence=np.arange(len(result)))
+    index = rr.TimeColumn(timeline, sequence=positions)
     for group, values in (("frequency", result.natural_frequencies_hz), ("damping", result.damping_ratios)):
         stream.log(f"{entity}/campbell/{group}", rr.SeriesLines(names=names, colors=[PALETTE[m % len(PALETTE)] for m in modes]), static=True)
         stream.send_columns(f"{entity}/campbell/{group}", indexes=[index], columns=rr.Scalars.columns(scalars=values[:, modes]))
@@ -205,21 +230,21 @@ def _boundary_text(result):
 
 def log_sweep_views(stream, result, entity, modes):
     """Log a sweep into ``stream`` under ``entity`` and return its layout (a blueprint container); see :func:`log_sweep`."""
-    timeline = timeline_of(result)
-    bounds = _log_root_locus(stream, entity, result, timeline, modes)
+    timeline, positions = timeline_of(result)
+    bounds = _log_root_locus(stream, entity, result, timeline, positions, modes)
     visual = None if bounds is None else rrb.VisualBounds2D(x_range=bounds[0], y_range=bounds[1])
     views = [rrb.Spatial2DView(origin=f"/{entity}/root_locus", name=f"{entity}: root locus (Re, Im lambda [1/s])", visual_bounds=visual)]
     if len(result.axes) == 2:
         _log_stability_map(stream, entity, result, timeline)
         views.append(rrb.Spatial2DView(origin=f"/{entity}/stability_map", name=f"{entity}: stability map (max Re lambda), boundaries"))
     else:
-        _log_campbell(stream, entity, result, timeline, modes)
+        _log_campbell(stream, entity, result, timeline, positions, modes)
         views += [
             rrb.TimeSeriesView(origin=f"/{entity}/campbell/frequency", name=f"{entity}: natural frequency f_n [Hz] along {timeline}"),
             rrb.TimeSeriesView(origin=f"/{entity}/campbell/damping", name=f"{entity}: damping ratio zeta along {timeline}"),
         ]
     for i in range(len(result)):
-        stream.set_time(timeline, sequence=i)
+        stream.set_time(timeline, sequence=positions[i])
         stream.log(f"{entity}/point", rr.TextDocument(_point_text(result, i), media_type=rr.MediaType.MARKDOWN))
     stream.reset_time()
     stream.log(f"{entity}/boundaries", rr.TextDocument(_boundary_text(result), media_type=rr.MediaType.MARKDOWN), static=True)
