@@ -47,15 +47,17 @@ def read_rrd(path):
     """Read a Rerun file back with Rerun's own reader: {"<entity path>/<series name>": (times [s], values)} of its scalar series.
 
     exumodal logs a group (coordinates, velocities, ...) as one entity with a row of scalars per
-    time and the series' names in a static ``SeriesLines``; each column becomes one series here.
+    time and the series' names in a static ``SeriesLines`` (``SeriesPoints`` for the modes at chosen times); each
+    column becomes one series here.
     """
     import rerun as rr
 
     names, columns = {}, {}
     for chunk in rr.chunk.RrdReader(str(path)).stream():
         batch = chunk.to_record_batch()
-        if "SeriesLines:names" in batch.schema.names:
-            names[chunk.entity_path] = batch.column("SeriesLines:names").to_pylist()[0]
+        for kind in ("SeriesLines:names", "SeriesPoints:names"):
+            if kind in batch.schema.names:
+                names[chunk.entity_path] = batch.column(kind).to_pylist()[0]
         if "Scalars:scalars" in batch.schema.names:
             times = batch.column("time").cast("int64").to_numpy() / 1e9
             rows = batch.column("Scalars:scalars").to_pylist()

@@ -66,7 +66,8 @@ def arm_settings():
 
 def test_chain_masses_springs_and_controller_points(mbs, tmp_path):
     """A chain of Mass1D: each mass at (x_i, 0, 0); each spring a line from the previous mass (ground: the origin);
-    the controller's sensed point at its mass and its reference point at (x_ref, 0, 0)."""
+    the controller's sensed point at its mass and its reference point at (x_ref, 0, 0), a line between them, and one
+    label (two overlapped where the error is small: issue 22)."""
     chain.build(mbs, n=3, damping=0.5, controllers=[dict(sensor=1, actuator=2, kp=30.0, kd=1.0, reference=0.02)])
     path = tmp_path / "chain.rrd"
     history = exumodal.simulate(mbs, 1.0, 1e-3, rrd=path, entity="chain", scene_rate=20.0)
@@ -74,6 +75,9 @@ def test_chain_masses_springs_and_controller_points(mbs, tmp_path):
     masses = frames(path, "/chain/scene/masses", "Points3D:positions")
     springs = frames(path, "/chain/scene/connectors", "LineStrips3D:strips")
     points = frames(path, "/chain/scene/controllers", "Points3D:positions")
+    errors = frames(path, "/chain/scene/controller_errors", "LineStrips3D:strips")
+    (labels,) = rrd_components(path, "/chain/scene/controllers", "Points3D:labels").values()
+    assert list(labels) == ["pd0: sensed (green), reference (red)", ""]
     assert list(masses) == pytest.approx(np.arange(0.0, 1.0001, 0.05))  # 20 frames per simulated second, the last one included
     for (time, logged), row in zip(masses.items(), rows_at(history, masses)):
         x = history.coordinates[row]
@@ -82,6 +86,7 @@ def test_chain_masses_springs_and_controller_points(mbs, tmp_path):
         ends = np.array([[[0.0, 0.0, 0.0], expected[0]], [expected[0], expected[1]], [expected[1], expected[2]]])
         assert_allclose(springs[time], ends, rtol=0, atol=FLOAT32 * 0.2)
         assert_allclose(points[time], [expected[1], [0.02, 0.0, 0.0]], rtol=0, atol=FLOAT32 * 0.2)
+        assert_allclose(errors[time], [[expected[1], [0.02, 0.0, 0.0]]], rtol=0, atol=FLOAT32 * 0.2)
 
 
 def test_flexible_arm_bodies_and_beam_centre_lines(mbs, tmp_path):

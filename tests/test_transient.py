@@ -16,7 +16,7 @@ import exudyn as exu
 import numpy as np
 import pytest
 from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
-from helpers import blueprint_views, read_rrd, rrd_verifies
+from helpers import blueprint_views, read_rrd, rrd_entities, rrd_verifies
 from numpy.testing import assert_allclose
 
 import exumodal
@@ -212,7 +212,8 @@ def test_bad_arguments(mbs, kwargs, error, message):
 
 
 def test_modal_at_is_logged(mbs, tmp_path):
-    """Modes at chosen times are in the history and in the Rerun file (scenario VI: linear, so constant)."""
+    """Modes at chosen times are in the history and in the Rerun file (scenario VI: linear, so constant), drawn as
+    markers at those times (as lines they stopped at the last one while the run went on: issue 22)."""
     scenario(mbs, "VI")
     path = tmp_path / "modes.rrd"
     with pytest.warns(exumodal.NonEquilibriumWarning):  # the states along the run are not equilibria
@@ -225,6 +226,7 @@ def test_modal_at_is_logged(mbs, tmp_path):
     assert_allclose(times, [0.0, 0.5, 1.0])
     assert_allclose(values, 12.0 * np.sqrt(0.75) / (2 * np.pi), rtol=1e-12)  # Table 1, VI: f_d = 1.654 Hz
     assert_allclose(series["/model/modes/frequencies/mode1 f_n [Hz]"][1], 12.0 / (2 * np.pi), rtol=1e-12)  # f_n = sqrt(144) / 2 pi
+    assert "SeriesPoints:names" in rrd_entities(path)["/model/modes/frequencies"]
     with pytest.raises(exumodal.ParameterError, match=r"modal_at times must be within 0 ... t_end=1.0 s, got \[2.0\]"):
         simulate(mbs, 1.0, modal_at=[2.0])
 

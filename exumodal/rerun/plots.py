@@ -9,7 +9,7 @@ smaller than a series per value):
 ``<run>/velocities``            their velocities, same names
 ``<run>/controllers``           per tracked controller signal: the sensed signal and its reference
 ``<run>/controller_forces``     every controller force (a PD's kp (x_ref - x) + kd (v_ref - v))
-``<run>/modes/frequencies``     per mode f_n and f_d [Hz] at the ``modal_at`` times
+``<run>/modes/frequencies``     per mode f_n and f_d [Hz] at the ``modal_at`` times (markers)
 ==============================  =====================================================
 """
 
@@ -66,7 +66,8 @@ class SignalLog:
         names = [f"mode{mode + 1} {kind} [Hz]" for mode in range(count) for kind in ("f_n", "f_d")]
         values = np.array([np.column_stack([r.natural_frequencies_hz[:count], r.damped_frequencies_hz[:count]]).ravel() for _, r in modes])
         path = f"{self.entity}/modes/frequencies"
-        self.stream.log(path, rr.SeriesLines(names=names), static=True)
+        # markers: the modes are known at these times only (a line would stop at the last one, or interpolate)
+        self.stream.log(path, rr.SeriesPoints(names=names, marker_sizes=[4.0] * len(names)), static=True)
         self.stream.send_columns(path, indexes=[time_column([time for time, _ in modes])], columns=rr.Scalars.columns(scalars=values))
 
     def views(self, t_start, t_end, with_modes):
@@ -76,5 +77,5 @@ class SignalLog:
         if self.controllers:
             groups += [("controllers", "controllers: sensed and reference"), ("controller_forces", "controller forces")]
         if with_modes:
-            groups.append(("modes/frequencies", "modes: natural f_n and damped f_d [Hz]"))
+            groups.append(("modes/frequencies", "modes at the modal_at times: natural f_n and damped f_d [Hz]"))
         return [rrb.TimeSeriesView(origin=f"/{self.entity}/{group}", name=f"{self.entity}: {title}", axis_x=axis) for group, title in groups]

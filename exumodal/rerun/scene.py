@@ -13,7 +13,8 @@ What is drawn, under a base entity path (``<run>/scene``):
 ``connectors``              spring-dampers, joints and constraints as lines between
                             their markers
 ``controllers``             each controller whose (first) sensed signal is a position: the
-                            sensed point and the reference point, and a line between
+                            sensed point (green, labelled) and the reference point (red)
+``controller_errors``       the line from each sensed point to its reference
 ``ground``                  ground nodes and objects, and a ground plane when gravity
                             says where "up" is
 ==========================  ==========================================================
@@ -370,9 +371,11 @@ class Scene:
             if present:
                 stream.log(f"{base}/{path}", rr.LineStrips3D.from_fields(radii=radius * size, colors=[color(kind)]), static=True)
         if self.controllers:
-            labels = [f"{c.name}: {role}" for c, _, _, _ in self.controllers for role in ("sensed", "reference")]
+            # one label per controller, on its sensed point: two side by side overlap where the error is small
+            labels = [label for c, _, _, _ in self.controllers for label in (f"{c.name}: sensed (green), reference (red)", "")]
             colors = [color(role) for _ in self.controllers for role in ("sensed", "reference")]
             stream.log(f"{base}/controllers", rr.Points3D.from_fields(radii=0.015 * size, colors=colors, labels=labels), static=True)
+            stream.log(f"{base}/controller_errors", rr.LineStrips3D.from_fields(radii=0.004 * size, colors=[color("reference")]), static=True)
         if ghost:
             return
         if self.ground_points:
@@ -435,3 +438,5 @@ class _Frames:
             reference = sensed + (x_ref - self.coordinates[:, columns])[:, :, None] * directions[None, :, :]
             points = np.stack([sensed, reference], axis=2).reshape(-1, 3)  # per frame: sensed, reference of each controller
             stream.send_columns(f"{base}/controllers", indexes=indexes, columns=rr.Points3D.columns(positions=points).partition([2 * len(columns)] * frames))
+            errors = line_strips(points, 2)  # the line from each sensed point to its reference
+            stream.send_columns(f"{base}/controller_errors", indexes=indexes, columns=rr.LineStrips3D.columns(strips=errors).partition([len(columns)] * frames))
