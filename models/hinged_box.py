@@ -81,7 +81,7 @@ def build(mbs, *, node_type="euler-parameters", angle=0.01, kp=20.0, kd=0.5, tar
         inertia=box, referencePosition=centre, referenceRotationMatrix=turned, gravity=[0.0, -gravity, 0.0], nodeType=NODE_TYPES[node_type], show=False
     )
     ground = mbs.CreateGround(show=False)
-    mbs.CreateRevoluteJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0], show=False)
+    mbs.CreateRevoluteJoint(itemNumbers=[ground, body], position=[0.0, 0.0, 0.0], axis=[0.0, 0.0, 1.0], show=True)  # drawn: the pivot
     node = mbs.GetObject(body)["nodeNumber"]
     sensor = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
     # a sensed coordinate is the displacement from the node's reference: x = target is target - centre[0] from it

@@ -16,7 +16,7 @@ from helpers import blueprint_views, rrd_components, rrd_entities, rrd_verifies
 from numpy.testing import assert_allclose
 
 import exumodal
-from exumodal.models import chain, flexible_arm, radar
+from exumodal.models import chain, flexible_arm, hinged_box, radar
 from exumodal.rerun import coordinate_names
 from exumodal.rerun.modes import ANIMATED_MODES, FRACTION, PHASES
 from exumodal.rerun.scene import BEAM_SAMPLES
@@ -87,6 +87,18 @@ def test_chain_masses_springs_and_controller_points(mbs, tmp_path):
         assert_allclose(springs[time], ends, rtol=0, atol=FLOAT32 * 0.2)
         assert_allclose(points[time], [expected[1], [0.02, 0.0, 0.0]], rtol=0, atol=FLOAT32 * 0.2)
         assert_allclose(errors[time], [[expected[1], [0.02, 0.0, 0.0]]], rtol=0, atol=FLOAT32 * 0.2)
+
+
+def test_a_joint_is_drawn_at_its_pivot(mbs, tmp_path):
+    """The hinged box swings about its revolute joint at the origin: the joint's two markers coincide there in every
+    frame, so its line has no length; its ends are drawn (before issue 22 the box hung from nothing)."""
+    hinged_box.build(mbs, angle=0.1)
+    path = tmp_path / "box.rrd"
+    exumodal.simulate(mbs, 0.5, rrd=path, scene_rate=10.0)
+    ends = frames(path, "/model/scene/connector_ends", "Points3D:positions")
+    assert len(ends) == 6
+    for points in ends.values():
+        assert_allclose(points, np.zeros((2, 3)), atol=FLOAT32)
 
 
 def test_flexible_arm_bodies_and_beam_centre_lines(mbs, tmp_path):

@@ -12,6 +12,7 @@ What is drawn, under a base entity path (``<run>/scene``):
                             element from Exudyn's own positions (not only at its nodes)
 ``connectors``              spring-dampers, joints and constraints as lines between
                             their markers
+``connector_ends``          the markers' points (a joint's coincide: its line has no length)
 ``controllers``             each controller whose (first) sensed signal is a position: the
                             sensed point (green, labelled) and the reference point (red)
 ``controller_errors``       the line from each sensed point to its reference
@@ -370,6 +371,8 @@ class Scene:
         for path, kind, radius, present in (("beams", "beam", 0.006, self.beams), ("connectors", "connector", 0.003, self.connectors)):
             if present:
                 stream.log(f"{base}/{path}", rr.LineStrips3D.from_fields(radii=radius * size, colors=[color(kind)]), static=True)
+        if self.connectors:
+            stream.log(f"{base}/connector_ends", rr.Points3D.from_fields(radii=0.015 * size, colors=[color("connector")]), static=True)
         if self.controllers:
             # one label per controller, on its sensed point: two side by side overlap where the error is small
             labels = [label for c, _, _, _ in self.controllers for label in (f"{c.name}: sensed (green), reference (red)", "")]
@@ -387,11 +390,12 @@ class Scene:
             self._log_ground_plane(stream, f"{base}/ground/plane")
 
     def _log_ground_plane(self, stream, path):
-        """A square below the scene's lowest point, perpendicular to "up", 0.9 times the scene's size."""
+        """A square a tenth of the scene's size below its lowest point (a hanging body does not stand on it),
+        perpendicular to "up", 0.9 times the scene's size."""
         a = np.cross(self.up, [1.0, 0.0, 0.0] if abs(self.up[0]) < 0.9 else [0.0, 1.0, 0.0])
         a /= np.linalg.norm(a)
         b = np.cross(self.up, a)
-        center = self.center - (self.center @ self.up - self.bottom) * self.up
+        center = self.center - (self.center @ self.up - self.bottom + 0.1 * self.size) * self.up
         half = 0.45 * self.size
         corners = [center + half * (sa * a + sb * b) for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         mesh = rr.Mesh3D(vertex_positions=corners, triangle_indices=[[0, 1, 2], [0, 2, 3]], vertex_normals=[self.up] * 4, albedo_factor=_COLORS["ground"])
@@ -430,6 +434,9 @@ class _Frames:
                 lines = line_strips(positions[:, start : start + strips * length].reshape(frames * strips * length, 3), length)
                 stream.send_columns(f"{base}/{path}", indexes=indexes, columns=rr.LineStrips3D.columns(strips=lines).partition([strips] * frames))
             start += strips * length
+        if scene.connectors:  # a joint's markers coincide: its line has no length, its ends show where it is
+            ends = positions[:, start - 2 * len(scene.connectors) : start].reshape(-1, 3)
+            stream.send_columns(f"{base}/connector_ends", indexes=indexes, columns=rr.Points3D.columns(positions=ends).partition([2 * len(scene.connectors)] * frames))
         if scene.controllers:
             columns = [column for _, _, _, column in scene.controllers]
             directions = np.array([direction for _, _, direction, _ in scene.controllers])
