@@ -17,6 +17,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.models import chain, flexible_arm, hinged_box, radar
+from exumodal.linearize import rotation_coordinates
 from exumodal.rerun import coordinate_names
 from exumodal.rerun.modes import ANIMATED_MODES, FRACTION, PHASES
 from exumodal.rerun.scene import BEAM_SAMPLES
@@ -99,6 +100,18 @@ def test_a_joint_is_drawn_at_its_pivot(mbs, tmp_path):
     assert len(ends) == 6
     for points in ends.values():
         assert_allclose(points, np.zeros((2, 3)), atol=FLOAT32)
+
+
+@pytest.mark.parametrize("node_type, rotations", [("rxyz", 3), ("euler-parameters", 4), ("rotation-vector", 3)])
+def test_rotations_are_plotted_apart_from_lengths(mbs, tmp_path, node_type, rotations):
+    """A rigid body's position (m) and rotation parameters (rad, or Euler parameters) in views of their own, coordinates
+    and velocities alike (before issue 22 one plot mixed them)."""
+    hinged_box.build(mbs, node_type=node_type)
+    assert rotation_coordinates(mbs) == (False,) * 3 + (True,) * rotations
+    path = tmp_path / "box.rrd"
+    exumodal.simulate(mbs, 0.1, rrd=path)
+    titles = {title for kind, title, _ in blueprint_views(path) if kind == "TimeSeries"}
+    assert {"model: coordinates", "model: coordinates: rotations", "model: velocities", "model: velocities: rotations"} <= titles
 
 
 def test_flexible_arm_bodies_and_beam_centre_lines(mbs, tmp_path):

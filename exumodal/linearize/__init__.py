@@ -34,7 +34,7 @@ from .dense import DenseBackend
 from .evaluation import consistent_initial_state as _consistent_initial_state
 from .evaluation import evaluate, first_order_rates, massless_coordinates
 from .increments import ROTATION_FRAMES
-from .model import ExudynModel, coordinate_labels, coordinate_names, global_index
+from .model import ExudynModel, coordinate_labels, coordinate_names, global_index, rotation_coordinates
 from .operating_point import EQUILIBRIUM_TOLERANCE, consistent, equilibrium_residuals, is_equilibrium, locate, spinning_velocities
 from .sparse import SparseBackend
 from .system import CoordinateLabel, LinearizedSystem, OperatingPoint
@@ -63,6 +63,7 @@ __all__ = [
     "consistent_initial_state",
     "coordinate_labels",
     "coordinate_names",
+    "rotation_coordinates",
     "find_operating_point",
     "global_index",
     "initial_first_order_rates",

@@ -43,6 +43,39 @@ _COORDINATE_KINDS = {
 }
 
 
+#: the coordinate kinds of _COORDINATE_KINDS that parameterize a rotation (radians; Euler parameters: unitless)
+_ROTATION_KINDS = {"angle", "ep0", "ep1", "ep2", "ep3", "rot_x", "rot_y", "rot_z", "rotv_x", "rotv_y", "rotv_z"}
+
+
+def rotation_coordinates(mbs):
+    """Per global ODE2 coordinate of an assembled system, whether it parameterizes a rotation.
+
+    Those of rigid-body nodes (angles, Euler parameters, rotation vectors)
+    and of the revolute joints of kinematic trees; a plot keeps them apart
+    from lengths.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        An assembled system.
+
+    Returns
+    -------
+    tuple of bool
+    """
+    rotations = [False] * mbs.systemData.ODE2Size()
+    for label in coordinate_labels(mbs):
+        kinds = _COORDINATE_KINDS.get(mbs.GetNode(label.node)["nodeType"], ())
+        if label.coordinate < len(kinds) and kinds[label.coordinate] in _ROTATION_KINDS:
+            rotations[global_index(mbs, *label)] = True
+    for number in range(mbs.systemData.NumberOfObjects()):
+        item = mbs.GetObject(number)
+        if item["objectType"] == "KinematicTree":
+            for coordinate, joint in zip(mbs.systemData.GetObjectLTGODE2(number), item["jointTypes"]):
+                rotations[coordinate] = "Revolute" in str(joint)
+    return tuple(rotations)
+
+
 def assemble(mbs, owner="linearize"):
     """Assemble ``mbs`` if it is not consistent, turning Exudyn's errors into :class:`ModelError`."""
     if not isinstance(mbs, exu.MainSystem):

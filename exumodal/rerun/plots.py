@@ -5,7 +5,8 @@ time (multi-scalar rows sharing one time column: 2-3 times faster and
 smaller than a series per value):
 
 ==============================  =====================================================
-``<run>/coordinates``           every ODE2 coordinate, named after the Exudyn items
+``<run>/coordinates``           every ODE2 coordinate, named after the Exudyn items (lengths and
+                                rotations in views of their own where a model has both)
 ``<run>/velocities``            their velocities, same names
 ``<run>/controllers``           per tracked controller signal: the sensed signal and its reference
 ``<run>/controller_forces``     every controller force (a PD's kp (x_ref - x) + kd (v_ref - v))
@@ -35,11 +36,15 @@ class SignalLog:
         Per tracked controller signal its name and what it senses (``azimuth``).
     force_names : sequence of str
         A name per controller force.
+    rotations : sequence of bool
+        Per coordinate column, whether it parameterizes a rotation: those
+        are plotted in views of their own, apart from lengths.
     """
 
-    def __init__(self, stream, entity, names, controllers, force_names):
+    def __init__(self, stream, entity, names, controllers, force_names, rotations):
         self.stream, self.entity = stream, entity
         self.controllers = tuple(controllers)
+        self.rotations = np.asarray(rotations, dtype=bool)
         stream.log(f"{entity}/coordinates", rr.SeriesLines(names=list(names)), static=True)
         stream.log(f"{entity}/velocities", rr.SeriesLines(names=list(names)), static=True)
         if self.controllers:
@@ -73,9 +78,18 @@ class SignalLog:
     def views(self, t_start, t_end, with_modes):
         """The run's time-series views: only those that have data, time axes from the run's start to its end."""
         axis = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=t_start), end=rrb.TimeRangeBoundary.absolute(seconds=t_end)))
-        groups = [("coordinates", "coordinates"), ("velocities", "velocities")]
+        views = []
+        for group in ("coordinates", "velocities"):
+            path = f"/{self.entity}/{group}"
+            if self.rotations.any() and not self.rotations.all():  # lengths and rotations apart: their units differ
+                for shown, title in ((~self.rotations, group), (self.rotations, f"{group}: rotations")):
+                    visible = {path: rr.SeriesLines.from_fields(visible_series=shown.tolist())}
+                    views.append(rrb.TimeSeriesView(origin=path, name=f"{self.entity}: {title}", axis_x=axis, overrides=visible))
+            else:
+                views.append(rrb.TimeSeriesView(origin=path, name=f"{self.entity}: {group}", axis_x=axis))
+        groups = []
         if self.controllers:
             groups += [("controllers", "controllers: sensed and reference"), ("controller_forces", "controller forces")]
         if with_modes:
             groups.append(("modes/frequencies", "modes at the modal_at times: natural f_n and damped f_d [Hz]"))
-        return [rrb.TimeSeriesView(origin=f"/{self.entity}/{group}", name=f"{self.entity}: {title}", axis_x=axis) for group, title in groups]
+        return views + [rrb.TimeSeriesView(origin=f"/{self.entity}/{group}", name=f"{self.entity}: {title}", axis_x=axis) for group, title in groups]

@@ -3,7 +3,7 @@
 import numpy as np
 
 from ..controllers import controllers_of
-from ..linearize import coordinate_names, global_index
+from ..linearize import coordinate_names, global_index, rotation_coordinates
 from .blueprints import log_view_coordinates, run_layout
 from .modes import log_mode_shapes
 from .plots import SignalLog
@@ -54,7 +54,7 @@ class RunLog:
         self.stream, self.mbs, self.entity = stream, mbs, entity
         self.names = coordinate_names(mbs)
         force_names = [name for controller in controllers_of(mbs) for name in controller.force_names]
-        self.signals = SignalLog(stream, entity, self.names, tracked_signals(mbs, self.names), force_names)
+        self.signals = SignalLog(stream, entity, self.names, tracked_signals(mbs, self.names), force_names, rotation_coordinates(mbs))
         scene = None if scene_rate is None else Scene(mbs)
         self.scene = None if scene is None or scene.is_empty else scene  # nothing to draw: no empty 3-D view
         if self.scene is not None:
