@@ -417,6 +417,22 @@ def test_inertia_box_of_a_body_without_graphics(mbs, size, offset):
     assert_allclose(vertices.max(axis=0), np.add(offset, np.divide(size, 2)), rtol=0, atol=1e-7)
 
 
+def test_a_planar_body_without_graphics_is_drawn_as_a_link(mbs):
+    """A 2-D rigid body of mass m and inertia m L^2 / 12 (a rod of length L = 0.8): a bar from -L/2 to L/2 along its
+    x axis, 1/20 as thick (before issue 22 a square plate of side L / sqrt(2) standing in the view)."""
+    from exudyn.itemInterface import NodeRigidBody2D, ObjectRigidBody2D
+
+    from exumodal.rerun import Scene
+
+    length, mass = 0.8, 2.0
+    mbs.AddObject(ObjectRigidBody2D(nodeNumber=mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.0, 0.0])), physicsMass=mass, physicsInertia=mass * length**2 / 12))
+    mbs.Assemble()
+    vertices = Scene(mbs).bodies[0].vertices(1.0)
+    extent = vertices.max(axis=0) - vertices.min(axis=0)
+    assert_allclose(extent[0], length, rtol=2e-3)  # the bar's own thickness takes 1/400 of the inertia
+    assert_allclose(extent[1:], length / 20, rtol=1e-9)
+
+
 def test_radar_example_draws_the_satellite_and_the_line_of_sight(mbs, tmp_path):
     """examples/radar.py's satellite is at SIGHT_DISTANCE from the dish in the pass's direction
     (-sin az cos el, cos az cos el, sin el); the line of sight ends next to it, off by the tracking error."""

@@ -188,8 +188,10 @@ class Scene:
                 mass = item.get("physicsMass", item.get("mass", 0.0))
                 center = list(item.get("physicsCenterOfMass", item.get("centerOfMass", [0.0, 0.0, 0.0])))
                 center = np.array(center + [0.0] * (3 - len(center)))
-                if np.ndim(inertia) == 0:  # a planar body: its inertia about z (about its centre of mass), a thin plate
-                    inertia = np.diag([inertia / 2, inertia / 2, inertia])
+                if np.ndim(inertia) == 0:  # a planar body (its inertia about z, about its centre of mass) has no shape:
+                    # drawn as a link, the slender bar along its x axis with that inertia (as a square plate it stood
+                    # in the view like a wall), 1/20 as thick as long
+                    inertia = np.diag([inertia / 200, inertia, inertia])
                 elif np.size(inertia) == 6:  # Exudyn's [Ixx, Iyy, Izz, Iyz, Ixz, Ixy] about the reference point
                     xx, yy, zz, yz, xz, xy = inertia
                     inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
