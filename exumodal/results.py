@@ -191,6 +191,13 @@ class ModalResult(Frequencies):
         object.__setattr__(self, "whirl", ("",) * len(self.eigenvalues) if self.whirl is None else tuple(self.whirl))
 
     @property
+    def shown_damping_ratios(self):
+        """zeta per mode as tables show it: 0 where Re lambda is within its error bound of 0 (its round-off, not a
+        damping as far as is known; an unknown bound, NaN, keeps zeta)."""
+        zeta = self.damping_ratios
+        return np.where(np.abs(zeta) * np.abs(self.eigenvalues) <= self.error_bounds, 0.0, zeta)
+
+    @property
     def is_stable(self):
         """True if no mode grows (no ``'unstable'`` mode); undamped and rigid modes count as stable."""
         return "unstable" not in self.kinds
@@ -219,15 +226,13 @@ class ModalResult(Frequencies):
             self.kinds,
             self.natural_frequencies_hz,
             self.damped_frequencies_hz,
-            self.damping_ratios,
+            self.shown_damping_ratios,
             self.eigenvalues,
             self.backward_errors,
             self.condition_numbers,
             self.error_bounds,
         )
         for number, (kind, f_n, f_d, zeta, value, error, condition, bound) in enumerate(columns, start=1):
-            if abs(zeta) * abs(value) <= bound:  # Re lambda within its error bound of 0: zeta is 0 as far as is known
-                zeta = 0.0
             rows.append(
                 f"{number:>4}  {kind:<11}  {f_n:>12.6g}  {f_d:>12.6g}  {zeta:>9.4g}  "
                 f"{value.real:>12.6g}  {value.imag:>12.6g}  {error:>12.2e}  {condition:>9.2g}  {bound:>11.2e}"

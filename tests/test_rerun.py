@@ -373,8 +373,10 @@ def test_modal_at_animates_the_modes_about_the_runs_state(mbs, tmp_path):
         (lambda r, mbs, p: exumodal.log_modes(r, mbs, p, amplitude=-1.0), exumodal.ParameterError, "amplitude must be a finite number > 0 or None, got -1.0"),
         (lambda r, mbs, p: exumodal.log_modes(r, mbs, p, entity="a b"), exumodal.ParameterError, "log_modes: entity must be a Rerun entity path"),
         (lambda r, mbs, p: exumodal.log_modes(r, mbs, p, at=[0.0]), exumodal.ParameterError, r"at must be 2 finite coordinates, got shape \(1,\)"),
+        # linearize's word for the operating point: a numpy ValueError before issue 22
+        (lambda r, mbs, p: exumodal.log_modes(r, mbs, p, at="static"), exumodal.ParameterError, r"at must be 2 finite coordinates \(None: the result's operating point\), got 'static'"),
     ],
-    ids=["result", "mbs", "target", "mode-zero", "modes-scalar", "amplitude", "entity", "at"],
+    ids=["result", "mbs", "target", "mode-zero", "modes-scalar", "amplitude", "entity", "at", "at-word"],
 )
 def test_log_modes_bad_input(mbs, tmp_path, call, error, message):
     chain.build(mbs, n=2, controllers=[dict(sensor=0, kp=20.0)])
@@ -425,12 +427,32 @@ def test_a_planar_body_without_graphics_is_drawn_as_a_link(mbs):
     from exumodal.rerun import Scene
 
     length, mass = 0.8, 2.0
-    mbs.AddObject(ObjectRigidBody2D(nodeNumber=mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.0, 0.0])), physicsMass=mass, physicsInertia=mass * length**2 / 12))
+    mbs.AddObject(ObjectRigidBody2D(nodeNumber=mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.0, 0.0])), mass=mass, inertia=mass * length**2 / 12))
     mbs.Assemble()
     vertices = Scene(mbs).bodies[0].vertices(1.0)
     extent = vertices.max(axis=0) - vertices.min(axis=0)
     assert_allclose(extent[0], length, rtol=2e-3)  # the bar's own thickness takes 1/400 of the inertia
     assert_allclose(extent[1:], length / 20, rtol=1e-9)
+
+
+def test_the_mode_table_shows_an_undamped_zeta_as_0(mbs, tmp_path):
+    """An undamped 3-mass chain: zeta = 0 exactly (closed form); the solve's Re lambda is round-off within its error
+    bound, and the Rerun table and titles show 0 (before issue 22 noise such as -4.984e-13); a damped chain keeps its
+    zeta."""
+    chain.build(mbs, n=3, force=0.0)
+    result = exumodal.modal_analysis(mbs)
+    assert np.all(result.shown_damping_ratios == 0.0)
+    path = tmp_path / "undamped.rrd"
+    exumodal.log_modes(result, mbs, path)
+    ((table,),) = rrd_components(path, "/modes/table", "TextDocument:text").values()
+    rows = [line.split("|") for line in table.splitlines() if line.startswith("| 1 ") or line.startswith("| 2 ") or line.startswith("| 3 ")]
+    assert [row[5].strip() for row in rows] == ["0", "0", "0"]
+    titles = [title for kind, title, _ in blueprint_views(path) if kind == "3D"]
+    assert len(titles) == 3 and all(", zeta 0 (oscillatory)" in title for title in titles)
+    other = exu.SystemContainer().AddSystem()
+    chain.build(other, n=3, damping=0.5, force=0.0)
+    damped = exumodal.modal_analysis(other)
+    assert_allclose(damped.shown_damping_ratios, damped.damping_ratios, rtol=0)
 
 
 def test_radar_example_draws_the_satellite_and_the_line_of_sight(mbs, tmp_path):

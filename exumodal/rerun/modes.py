@@ -84,7 +84,7 @@ def _table(result, numbers_, amplitudes):
         shown = "not visible (moves no point of the scene)" if amplitude is None else f"{amplitude:.3g}"
         rows.append(
             f"| {number} | {result.kinds[i]} | {result.natural_frequencies_hz[i]:.6g} | {result.damped_frequencies_hz[i]:.6g} | "
-            f"{result.damping_ratios[i]:.4g} | {value.real:.6g} | {value.imag:.6g} |"
+            f"{result.shown_damping_ratios[i]:.4g} | {value.real:.6g} | {value.imag:.6g} |"
             + (f" {decrements[i]:.4g} | {result.whirl[i]} |" if rotor else "") + f" {shown} |"
         )
     left_out = len(result) - len(numbers_)
@@ -117,7 +117,7 @@ def log_mode_shapes(stream, scene, result, entity, q0, modes=None, amplitude=Non
         i = number - 1
         titles.append(
             (number, f"mode {number}: f_n {result.natural_frequencies_hz[i]:.4g} Hz, f_d {result.damped_frequencies_hz[i]:.4g} Hz, "
-             f"zeta {result.damping_ratios[i]:.3g} ({result.kinds[i]}{', ' + result.whirl[i] + ' whirl' if result.whirl[i] else ''})")
+             f"zeta {result.shown_damping_ratios[i]:.3g} ({result.kinds[i]}{', ' + result.whirl[i] + ' whirl' if result.whirl[i] else ''})")
         )
     stream.log(f"{entity}/table", rr.TextDocument(_table(result, numbers_, amplitudes), media_type=rr.MediaType.MARKDOWN), static=True)
     return modes_layout(entity, scene, titles), amplitudes
@@ -188,7 +188,10 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
         raise ParameterError(f"{owner}: result's coordinates ({len(result.labels)}) are not those of mbs ({len(labels)}): the modes are of another system")
     if at is None:
         at = scene.base if result.operating_point is None else result.operating_point.coordinates
-    q0 = np.array(at, dtype=float)
+    try:
+        q0 = np.array(at, dtype=float)
+    except (TypeError, ValueError):  # a word ("static": linearize's), a mapping
+        raise ParameterError(f"{owner}: at must be {len(labels)} finite coordinates (None: the result's operating point), got {at!r}") from None
     if q0.shape != (len(labels),) or not np.all(np.isfinite(q0)):
         raise ParameterError(f"{owner}: at must be {len(labels)} finite coordinates, got shape {q0.shape}")
     _modes(owner, modes, len(result))

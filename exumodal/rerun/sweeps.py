@@ -209,7 +209,7 @@ def _point_text(result, i):
         k = result.order[i, mode]
         value = modal.eigenvalues[k]
         lines.append(
-            f"| {mode + 1} | {modal.kinds[k]} | {modal.natural_frequencies_hz[k]:.6g} | {modal.damping_ratios[k]:.4g} | {value.real:.6g} | {value.imag:.6g} |"
+            f"| {mode + 1} | {modal.kinds[k]} | {modal.natural_frequencies_hz[k]:.6g} | {modal.shown_damping_ratios[k]:.4g} | {value.real:.6g} | {value.imag:.6g} |"
             + (f" {decrements[k]:.4g} | {modal.whirl[k]} |" if rotor else "")
         )
     lines += ["", "stable" if modal.is_stable else "**UNSTABLE**"]
