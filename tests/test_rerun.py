@@ -12,6 +12,7 @@ from pathlib import Path
 import exudyn as exu
 import numpy as np
 import pytest
+import rerun as rr
 from helpers import blueprint_views, rrd_components, rrd_entities, rrd_verifies
 from numpy.testing import assert_allclose
 
@@ -453,6 +454,24 @@ def test_the_mode_table_shows_an_undamped_zeta_as_0(mbs, tmp_path):
     chain.build(other, n=3, damping=0.5, force=0.0)
     damped = exumodal.modal_analysis(other)
     assert_allclose(damped.shown_damping_ratios, damped.damping_ratios, rtol=0)
+
+
+@pytest.mark.parametrize("count, columns", [(1, 1), (2, 2), (4, 3), (12, 4)])
+def test_mode_panes_are_wider_than_high(mbs, tmp_path, count, columns):
+    """The mode views' grid has ceil(sqrt(1.25 n)) columns (at most n): panes 1-2 times as wide as high in a 16:10 window
+    (Rerun chose one row of four narrow panes for four modes, which cropped a beam to its middle: issue 22)."""
+    chain.build(mbs, n=12, force=0.0)
+    result = exumodal.modal_analysis(mbs)
+    path = tmp_path / "modes.rrd"
+    exumodal.log_modes(result, mbs, path, modes=list(range(1, count + 1)))
+    reader = rr.chunk.RrdReader(str(path))
+    grids = [
+        chunk.to_record_batch().column("ContainerBlueprint:grid_columns").to_pylist()[-1][0]
+        for store in reader.blueprints()
+        for chunk in reader.stream(store=store)
+        if "ContainerBlueprint:grid_columns" in chunk.to_record_batch().schema.names
+    ]
+    assert grids == [columns]
 
 
 def test_radar_example_draws_the_satellite_and_the_line_of_sight(mbs, tmp_path):

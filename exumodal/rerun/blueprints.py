@@ -1,5 +1,7 @@
 """Default views: a run's 3-D scene beside its plots, and a view per animated mode."""
 
+import math
+
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -53,4 +55,7 @@ def modes_layout(entity, scene, titles):
     table = rrb.TextDocumentView(origin=f"/{entity}/table", name=f"{entity}: modes")
     if scene.is_empty:  # nothing to draw: the table alone
         return rrb.Vertical(table, name=entity)
-    return rrb.Vertical(rrb.Grid(*views), table, row_shares=[4, 1], name=entity)
+    # columns for panes about 1.3-1.5 times as wide as high in a 16:10 window (Rerun's own choice for four modes, one
+    # row, cropped a beam's root and tip: a camera's vertical field of view is fixed)
+    columns = min(len(views), math.ceil(math.sqrt(1.25 * len(views))))
+    return rrb.Vertical(rrb.Grid(*views, grid_columns=columns), table, row_shares=[4, 1], name=entity)
