@@ -45,6 +45,9 @@ _STABILITY = 1e-2
 # cancelling clusters of noise 1.7 and 2.4, an integrator's Nyquist root 1.5 to 4.9, a weak mode of a spinning CMS
 # rotor 2.8, weak harmonics of the data 5.1 and more, the data's strong modes 200 and more)
 _NEEDED = 2.0
+# a pole that moves between orders is kept where leaving it out leaves more than this times the noise unexplained
+# (seen: noise poles up to 4.9, the meshed mast's strongly damped 0.89 Hz mode, which moves by 1.2e-2, 146 and more)
+_ESSENTIAL = 50.0
 # identify_modes warns where the modes it keeps leave more than this of the signals unexplained (the residual)
 _EXPLAINED = 1e-2
 #: how identify_modes' AccuracyWarning on an undetermined model order ends: the advice in terms of its own
@@ -265,7 +268,9 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
        oscillatory data);
     2. a pole is kept where 3 of the next 4 model orders of the same parity
        find it again, within 1e-2 of |log z| (a pole of the noise moves as
-       the pencil takes in more of the noise);
+       the pencil takes in more of the noise), or where leaving it out of
+       all poles leaves more than 50 times the noise unexplained (a strongly
+       damped mode beside another moves between orders too);
     3. and where leaving it out (with its conjugate, fitting the rest again)
        leaves more than twice the noise unexplained: the misfit of all poles
        of step 1 (cancelling clusters of noise poles go one by one).
@@ -374,7 +379,8 @@ def identify_modes(time, signals, *, order=None, t_start=None, t_end=None, rtol=
         if (next_noise := _fit(grid, y, next_poles := _poles(U, s, Vh, Q, order + 1))[3]) < 0.5 * noise:
             order, poles, noise = order + 1, next_poles, next_noise
         # the poles of the data: they stay when the pencil takes in more of the noise, and explain more than the noise
-        poles = _needed(grid, y, poles[_is_stable(U, s, Vh, Q, order, poles, floor=1.0 / (len(y) - 1))], noise)
+        stable = _is_stable(U, s, Vh, Q, order, poles, floor=1.0 / (len(y) - 1))
+        poles = _needed(grid, y, poles[stable | _is_essential(grid, y, poles, noise)], noise)
         coefficients, residual, _, _ = _fit(grid, y, poles)
         if residual > _EXPLAINED:
             warnings.warn(
@@ -459,6 +465,17 @@ def _is_stable(U, s, Vh, Q, order, poles, floor):
         again = np.log(_poles(U, s, Vh, Q, other).astype(complex))
         found += np.min(np.abs(logs[:, None] - again[None, :]), axis=1) <= tolerance
     return found >= len(others) - 1 if len(others) > 1 else found == len(others)
+
+
+def _is_essential(grid, y, poles, noise):
+    """Per pole: whether leaving it out of all poles (with its conjugate), the rest fitted again, leaves more than
+    :data:`_ESSENTIAL` times the ``noise`` unexplained: a pole of the data however it moves between orders."""
+    misfit = _fit(grid, y, poles)[3]
+    essential = np.zeros(len(poles), dtype=bool)
+    for k, pole in enumerate(poles):
+        rest = poles[(poles != pole) & (poles != np.conj(pole))]
+        essential[k] = _fit(grid, y, rest)[3] ** 2 - misfit**2 > (_ESSENTIAL * noise) ** 2
+    return essential
 
 
 def _needed(grid, y, poles, noise):

@@ -462,6 +462,22 @@ def test_transient_confirms_the_meshed_mast_modes(mbs):
     assert result.agrees and not result.unchecked
 
 
+def test_a_strongly_damped_mode_that_moves_between_orders_is_identified(mbs):
+    """The meshed mast stepped by 1e-5 rad, 2 s at 2.5e-4 s: its 0.90 Hz mode (zeta 0.52, decayed within the first
+    second, beside the 1.07 Hz one with zeta 0.49) moves by more than 1e-2 from one model order to the next. Before
+    issue 21 the stability test left it out and the fit explained the signals to 0.11 only: mode 1 "MISSING" with an
+    "UNPREDICTED" row at 20.7 Hz. It explains more than 50 times the noise, so it is kept: every predicted mode is
+    found, the first within 1e-2 of the modal solve (the window's limit here; 5 s agree to 1e-3), nothing else."""
+    pointing, step = (0.3, 0.6), 1e-5
+    build(mbs, azimuth=pointing[0], elevation=pointing[1], azimuth_reference=pointing[0] + step, elevation_reference=pointing[1] + step, mast_elements=2)
+    result = verify(mbs, 2.0, 2.5e-4, at="static")
+    assert [comparison.mode for comparison in result.comparisons] == [1, 2, 3, 4, 5, 6], result.table()
+    assert all(comparison.identified is not None for comparison in result.comparisons), result.table()
+    first = result.comparisons[0]
+    assert abs(first.identified - first.modal) < 1e-2 * abs(first.modal), result.table()
+    assert result.identified.residual < 1e-2
+
+
 # --------------------------------------------------------------------------
 # tracking a satellite pass, logged to Rerun
 # --------------------------------------------------------------------------
