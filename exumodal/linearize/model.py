@@ -63,11 +63,7 @@ def rotation_coordinates(mbs):
     -------
     tuple of bool
     """
-    rotations = [False] * mbs.systemData.ODE2Size()
-    for label in coordinate_labels(mbs):
-        kinds = _COORDINATE_KINDS.get(mbs.GetNode(label.node)["nodeType"], ())
-        if label.coordinate < len(kinds) and kinds[label.coordinate] in _ROTATION_KINDS:
-            rotations[global_index(mbs, *label)] = True
+    rotations = [_coordinate_kind(mbs, label) in _ROTATION_KINDS for label in coordinate_labels(mbs)]
     for number in range(mbs.systemData.NumberOfObjects()):
         item = mbs.GetObject(number)
         if item["objectType"] == "KinematicTree":
@@ -95,6 +91,12 @@ def _labels(ltg_of, count):
         for local, index in enumerate(ltg):
             labels[int(index)] = CoordinateLabel(node, local)
     return tuple(labels[i] for i in range(count))
+
+
+def _coordinate_kind(mbs, label):
+    """What a coordinate is for its node's type (``x``, ``ep0``, ``angle``), or None where the type does not say."""
+    kinds = _COORDINATE_KINDS.get(mbs.GetNode(label.node)["nodeType"], ())
+    return kinds[label.coordinate] if label.coordinate < len(kinds) else None
 
 
 def coordinate_labels(mbs):
@@ -153,10 +155,7 @@ def coordinate_names(mbs):
     for label in labels:
         name = marker_names.get(tuple(label))
         if name is None:
-            node = mbs.GetNode(label.node)
-            kinds = _COORDINATE_KINDS.get(node["nodeType"], ())
-            kind = kinds[label.coordinate] if label.coordinate < len(kinds) else f"q{label.coordinate}"
-            name = f"{node['name']}/{kind}"
+            name = f"{mbs.GetNode(label.node)['name']}/{_coordinate_kind(mbs, label) or f'q{label.coordinate}'}"
         names.append(name)
     # the same name on two coordinates (two markers named alike): say which is which
     return tuple(f"{name} ({label})" if names.count(name) > 1 else name for name, label in zip(names, labels))
