@@ -136,7 +136,7 @@ def _settings(base, t_end, steps, spectral_radius):
             warnings.warn(
                 "simulate: modified Newton (useModifiedNewton = True) converges slowly, and with its test on the "
                 "increments (residualMode = 1) it stops where an increment is small, not the error: the run can be off "
-                "by far more than the tolerance (1e-2 of the velocities of an 8-element ANCF cantilever at "
+                "by far more than the tolerance (1e-2 of the velocities of an 8-element ANCF cantilever after 3 s at "
                 "relativeTolerance 1e-9); set settings.timeIntegration.newton.useModifiedNewton = False",
                 AccuracyWarning,
                 stacklevel=3,
