@@ -93,14 +93,18 @@ def test_chain_masses_springs_and_controller_points(mbs, tmp_path):
 
 def test_a_joint_is_drawn_at_its_pivot(mbs, tmp_path):
     """The hinged box swings about its revolute joint at the origin: the joint's two markers coincide there in every
-    frame, so its line has no length; its ends are drawn (before issue 22 the box hung from nothing)."""
+    frame, so its line has no length; its ends are drawn, and its axis, z, through them (before issue 22 the box hung
+    from nothing)."""
     hinged_box.build(mbs, angle=0.1)
     path = tmp_path / "box.rrd"
     exumodal.simulate(mbs, 0.5, rrd=path, scene_rate=10.0)
     ends = frames(path, "/model/scene/connector_ends", "Points3D:positions")
-    assert len(ends) == 6
-    for points in ends.values():
+    axes = frames(path, "/model/scene/joint_axes", "LineStrips3D:strips")
+    assert len(ends) == len(axes) == 6
+    for points, (axis,) in zip(ends.values(), axes.values()):
         assert_allclose(points, np.zeros((2, 3)), atol=FLOAT32)
+        assert_allclose(axis[:, :2], 0.0, atol=FLOAT32)  # the hinge's axis: z, through the pivot
+        assert axis[0, 2] == pytest.approx(-axis[1, 2]) and axis[1, 2] > 0
 
 
 @pytest.mark.parametrize("node_type, rotations", [("rxyz", 3), ("euler-parameters", 4), ("rotation-vector", 3)])

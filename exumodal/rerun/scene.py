@@ -13,6 +13,7 @@ What is drawn, under a base entity path (``<run>/scene``):
 ``connectors``              spring-dampers, joints and constraints as lines between
                             their markers
 ``connector_ends``          the markers' points (a joint's coincide: its line has no length)
+``joint_axes``              each revolute joint's axis, through its pivot
 ``controllers``             each controller whose (first) sensed signal is a position: the
                             sensed point (green, labelled) and the reference point (red)
 ``controller_errors``       the line from each sensed point to its reference
@@ -135,7 +136,7 @@ class Scene:
 
     def __init__(self, mbs):
         self.mbs = mbs
-        self.bodies, self.masses, self.nodes, self.beams, self.connectors, self.controllers = [], [], [], [], [], []
+        self.bodies, self.masses, self.nodes, self.beams, self.connectors, self.controllers, self.axes = [], [], [], [], [], [], []
         self.ground_points, self.ground_meshes = [], []
         self.up = None
         objects = [mbs.GetObject(i, addGraphicsData=True) for i in range(mbs.systemData.NumberOfObjects())]
@@ -167,6 +168,8 @@ class Scene:
         low, high = extent.min(axis=0), extent.max(axis=0)
         self.size = float(np.linalg.norm(high - low)) or 1.0
         self.center = (low + high) / 2
+        self._add_joint_axes(objects)  # their length is the scene's: not part of its extent
+        self.points += [point for pair in self.axes for point in pair]
         self.bottom = None if self.up is None else float(np.min(extent @ self.up))  # the lowest point, meshes included
 
     @property
@@ -284,6 +287,29 @@ class Scene:
             if None not in points:
                 self.connectors.append(points)
 
+    def _add_joint_axes(self, objects):
+        """Each revolute joint's axis: a line through its first marker, a tenth of the scene long (Exudyn's
+        ``JointRevoluteZ`` turns about the z axis of its first marker's joint frame; planar joints about z)."""
+        mbs, half = self.mbs, 0.05 * self.size
+        for item in objects:
+            kind = item["objectType"]
+            if kind not in ("JointRevoluteZ", "JointRevolute2D") or not item.get("Vshow", True):
+                continue
+            pivot = self._marker_point(int(item["markerNumbers"][0]))
+            if pivot is None:
+                continue
+            marker = int(item["markerNumbers"][0])
+            frame = np.asarray(item.get("rotationMarker0", np.eye(3)), dtype=float).reshape(3, 3)
+
+            def axis(marker=marker, frame=frame, planar=kind == "JointRevolute2D"):
+                if planar:
+                    return np.array([0.0, 0.0, 1.0])
+                return np.asarray(mbs.GetMarkerOutput(marker, _ROTATION, configuration=_V)).reshape(3, 3) @ frame[:, 2]
+
+            self.axes.append([_Point(lambda p=pivot, a=axis, sign=sign: np.asarray(p.evaluate()) + sign * half * a(), pivot.columns) for sign in (-1.0, 1.0)])
+        for point in (p for pair in self.axes for p in pair):
+            point.find_affine(mbs, self.base)
+
     def _add_gravity(self, objects):
         gravity = np.zeros(3)
         for item in objects:
@@ -375,6 +401,8 @@ class Scene:
                 stream.log(f"{base}/{path}", rr.LineStrips3D.from_fields(radii=radius * size, colors=[color(kind)]), static=True)
         if self.connectors:
             stream.log(f"{base}/connector_ends", rr.Points3D.from_fields(radii=0.015 * size, colors=[color("connector")]), static=True)
+        if self.axes:
+            stream.log(f"{base}/joint_axes", rr.LineStrips3D.from_fields(radii=0.006 * size, colors=[color("connector")]), static=True)
         if self.controllers:
             # one label per controller, on its sensed point: two side by side overlap where the error is small
             labels = [label for c, _, _, _ in self.controllers for label in (f"{c.name}: sensed (green), reference (red)", "")]
@@ -449,3 +477,7 @@ class _Frames:
             stream.send_columns(f"{base}/controllers", indexes=indexes, columns=rr.Points3D.columns(positions=points).partition([2 * len(columns)] * frames))
             errors = line_strips(points, 2)  # the line from each sensed point to its reference
             stream.send_columns(f"{base}/controller_errors", indexes=indexes, columns=rr.LineStrips3D.columns(strips=errors).partition([len(columns)] * frames))
+        start += len(scene.controllers)
+        if scene.axes:
+            lines = line_strips(positions[:, start : start + 2 * len(scene.axes)].reshape(-1, 3), 2)
+            stream.send_columns(f"{base}/joint_axes", indexes=indexes, columns=rr.LineStrips3D.columns(strips=lines).partition([len(scene.axes)] * frames))
