@@ -3,6 +3,7 @@
 from .controllers import Actuator, PDController, PIDController, Sensor, StateSpaceController, controllers_of
 from .control import from_controller
 from .eigen import modal_analysis, solve_modes
+from .frequency import FrequencyResponse, ResonancePeak, frequency_response
 from .errors import (
     AccuracyWarning,
     ClosedLoopWarning,
@@ -40,6 +41,7 @@ __all__ = [
     "CoordinateLabel",
     "ExecutorWarning",
     "ExumodalError",
+    "FrequencyResponse",
     "FailedPointsWarning",
     "InputTypeError",
     "LinearizedSystem",
@@ -50,6 +52,7 @@ __all__ = [
     "OutputPathError",
     "PDController",
     "PIDController",
+    "ResonancePeak",
     "ParameterError",
     "RerunDisabledWarning",
     "SaturationWarning",
@@ -63,6 +66,7 @@ __all__ = [
     "TimeHistory",
     "controllers_of",
     "find_operating_point",
+    "frequency_response",
     "from_controller",
     "identify_modes",
     "linearize",

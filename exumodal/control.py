@@ -35,8 +35,14 @@ class Velocity:
     of: object
 
 
-def _weights(lin, owner, role, spec):
-    """The row of weights over ``lin``'s coordinates of a label, an index or a mapping {label: weight}, and its name."""
+def coordinate_weights(lin, owner, role, spec):
+    """The row of weights over ``lin``'s coordinates of a signal, and its name (None for a combination).
+
+    ``spec`` is a coordinate label (or its text, ``"node1/q0"``), an index
+    into the coordinates, or a mapping ``{label: weight}`` (a joint torque:
+    ``{child: 1, parent: -1}``); errors name ``owner`` and the ``role``
+    ("input", "output").
+    """
     items = spec.items() if isinstance(spec, dict) else [(spec, 1.0)]
     names = [str(label) for label in lin.labels]
     row = np.zeros(lin.size)
@@ -47,6 +53,8 @@ def _weights(lin, owner, role, spec):
             index = names.index(str(label))
         else:
             raise ParameterError(f"{owner}: {role} {label!r} is not a coordinate of the linearization; it has {', '.join(names)}")
+        if isinstance(weight, bool) or not isinstance(weight, (int, float, np.integer, np.floating)) or not np.isfinite(weight):
+            raise ParameterError(f"{owner}: {role} {spec!r}: a weight must be a finite number, got {weight!r}")
         row[index] += float(weight)
     name = names[int(np.flatnonzero(row)[0])] if not isinstance(spec, dict) else None
     return row, name
@@ -96,12 +104,12 @@ def to_statespace(lin, *, inputs, outputs, name=None):
         raise ModelError(f"{owner}: the linearization has {lin.constraint_jacobian.shape[0]} constraints: linearize with independent= coordinates")
     if isinstance(inputs, (str, dict)) or isinstance(outputs, (str, dict)):
         raise InputTypeError(f"{owner}: inputs and outputs must be sequences of signals, e.g. ['node1/q0']")
-    B_rows, input_names = zip(*[_weights(lin, owner, "input", spec) for spec in inputs]) if inputs else ((), ())
+    B_rows, input_names = zip(*[coordinate_weights(lin, owner, "input", spec) for spec in inputs]) if inputs else ((), ())
     B = np.array(B_rows).reshape(-1, lin.size).T
     output_rows = []
     for spec in outputs:
         rate = isinstance(spec, Velocity)
-        row, label = _weights(lin, owner, "output", spec.of if rate else spec)
+        row, label = coordinate_weights(lin, owner, "output", spec.of if rate else spec)
         output_rows.append((row, rate, None if label is None else label + ("_t" if rate else "")))
 
     M, D, K = lin.M, lin.D, lin.K

@@ -1,0 +1,234 @@
+"""Frequency response of the closed loop: the steady-state motion under harmonic forces, exact from the linearization.
+
+A force ``b e^{i w t}`` moves the coordinates by ``x e^{i w t}`` with
+
+    P(i w) x = (K + i w D - w^2 M) x = b,
+
+the controller states among the coordinates (their rows are the
+controllers' first-order equations), constraints ``G x = 0`` bordered as
+``[[P, G^T], [G, 0]] [x; mu] = [b; 0]``. An output ``c`` reads ``c x``
+(displacement), ``i w c x`` (velocity) or ``-w^2 c x`` (acceleration).
+Dense systems are solved by LAPACK, sparse ones by one SuperLU
+factorization per frequency.
+"""
+
+from dataclasses import dataclass
+
+import exudyn as exu
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+
+from .control import coordinate_weights
+from .eigen import solve_modes
+from .errors import InputTypeError, ModelError, ParameterError
+from .linearize import LinearizedSystem, linearize
+
+#: what an output reads, and the power of i w it multiplies the displacement by
+QUANTITIES = {"displacement": 0, "velocity": 1, "acceleration": 2}
+
+
+@dataclass(frozen=True)
+class ResonancePeak:
+    """A local maximum of one output's response to one input over the frequencies.
+
+    Attributes
+    ----------
+    frequency_hz : float
+        Where the grid has its largest magnitude [Hz] (a grid point).
+    magnitude : float
+        |value| there.
+    output, input : str
+        The output's and the input's names.
+    mode : int or None
+        The number of the mode whose eigenvalue is nearest 2 pi i f (1 = the
+        lowest, as in the system's modal table); None for a sparse system,
+        whose modes are not all solved.
+    eigenvalue : complex
+        That mode's lambda [1/s].
+    """
+
+    frequency_hz: float
+    magnitude: float
+    output: str
+    input: str
+    mode: int | None
+    eigenvalue: complex
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """The response of outputs to unit harmonic forces at inputs.
+
+    Attributes
+    ----------
+    frequencies_hz : numpy.ndarray
+        The frequencies [Hz].
+    values : numpy.ndarray of complex
+        (n_frequencies x n_outputs x n_inputs): the output per unit input
+        force at each frequency (displacement, velocity or acceleration per
+        force, in the model's units).
+    outputs, inputs : tuple of str
+        Their names.
+    quantity : str
+        What the outputs read: ``"displacement"``, ``"velocity"`` or
+        ``"acceleration"``.
+    peaks : tuple of ResonancePeak
+        The resonance peaks of each output-input pair, by frequency.
+    """
+
+    frequencies_hz: np.ndarray
+    values: np.ndarray
+    outputs: tuple
+    inputs: tuple
+    quantity: str
+    peaks: tuple
+
+    @property
+    def magnitude(self):
+        """|values|."""
+        return np.abs(self.values)
+
+    @property
+    def phase_deg(self):
+        """The phase of ``values`` [degrees], in (-180, 180]."""
+        return np.degrees(np.angle(self.values))
+
+
+def _signals(lin, owner, role, specs):
+    """(n x len(specs)) weights and names of inputs or outputs: a sequence of labels, indices or mappings."""
+    if isinstance(specs, (str, dict)) or not isinstance(specs, (list, tuple)) or not specs:
+        raise InputTypeError(f"{owner}: {role}s must be a non-empty list of coordinate labels (or {{label: weight}} mappings), got {specs!r}")
+    rows, names = zip(*[coordinate_weights(lin, owner, role, spec) for spec in specs])
+    return np.array(rows).T, tuple(name or f"{role}{k}" for k, name in enumerate(names))
+
+
+def _frequencies(owner, frequencies):
+    """The frequencies [Hz] as a 1-D float array (a number is one), or raise naming what they must be."""
+    try:
+        values = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    except (TypeError, ValueError):  # text, a mapping
+        values = np.full((1, 1), np.nan)
+    if values.ndim != 1 or not len(values) or not np.all(np.isfinite(values)) or np.any(values < 0):
+        raise ParameterError(f"{owner}: frequencies must be a non-empty 1-D sequence of finite values >= 0 [Hz], got {frequencies!r}")
+    return values
+
+
+def _singular(omega):
+    return ModelError(f"frequency_response: P(i w) is singular at {omega / (2 * np.pi):g} Hz (an undamped mode there, or a free body at 0 Hz)")
+
+
+def _solver(lin):
+    """A function of omega solving P(i omega) X = B (bordered by the constraints) for the coordinates' rows of X."""
+    n, G = lin.size, lin.constraint_jacobian
+    if lin.is_sparse:
+        M, D, K, G = (scipy.sparse.csc_array(matrix, dtype=complex) for matrix in (lin.M, lin.D, lin.K, G))
+
+        def solve(omega, B):
+            P = K + 1j * omega * D - omega**2 * M
+            bordered = scipy.sparse.block_array([[P, G.T], [G, None]], format="csc") if G.shape[0] else P
+            try:
+                factors = scipy.sparse.linalg.splu(bordered)
+            except RuntimeError as error:  # SuperLU: "Factor is exactly singular"
+                raise _singular(omega) from error
+            return factors.solve(np.vstack([B, np.zeros((G.shape[0], B.shape[1]))]).astype(complex))[:n]
+
+        return solve
+
+    M, D, K = lin.M, lin.D, lin.K
+
+    def solve(omega, B):
+        P = K + 1j * omega * D - omega**2 * M
+        bordered = np.block([[P, G.T], [G, np.zeros((G.shape[0], G.shape[0]))]]) if G.shape[0] else P
+        rhs = np.vstack([B, np.zeros((G.shape[0], B.shape[1]))])
+        try:
+            return np.linalg.solve(bordered, rhs)[:n]
+        except np.linalg.LinAlgError as error:
+            raise _singular(omega) from error
+
+    return solve
+
+
+def _peaks(lin, frequencies, values, outputs, inputs):
+    """Interior local maxima of each |value| over the frequencies, each with the mode whose eigenvalue is nearest
+    2 pi i f."""
+    magnitude = np.abs(values)
+    found = []
+    for j, output in enumerate(outputs):
+        for k, input_ in enumerate(inputs):
+            m = magnitude[:, j, k]
+            found += [(frequencies[i], m[i], output, input_) for i in np.flatnonzero((m[1:-1] > m[:-2]) & (m[1:-1] > m[2:])) + 1]
+    modes = None if lin.is_sparse or not found else solve_modes(lin)
+    peaks = []
+    for f, m, output, input_ in found:
+        if modes is None:  # a sparse system's modes are not all solved: the one nearest the peak
+            nearest = solve_modes(lin, 1, sigma=2j * np.pi * f, which="nearest")
+            number, eigenvalue = None, complex(nearest.eigenvalues[0])
+        else:
+            number = int(np.argmin(np.abs(modes.eigenvalues - 2j * np.pi * f))) + 1
+            eigenvalue = complex(modes.eigenvalues[number - 1])
+        peaks.append(ResonancePeak(float(f), float(m), output, input_, number, eigenvalue))
+    return tuple(sorted(peaks, key=lambda peak: peak.frequency_hz))
+
+
+def frequency_response(system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement"):
+    """The exact frequency response of a linearized system (the closed loop, with its controllers' states).
+
+    Parameters
+    ----------
+    system : exudyn.MainSystem or LinearizedSystem
+        The model, linearized as :func:`exumodal.linearize` does (``at``,
+        ``include_controllers``), or a linearization.
+    inputs : sequence
+        Where unit harmonic forces enter: coordinate labels (``"node1/q0"``,
+        a :class:`exumodal.CoordinateLabel`, an index into the
+        linearization's coordinates) or mappings ``{label: weight}`` (a joint
+        torque between two bodies: ``{child: 1, parent: -1}``).
+    outputs : sequence
+        What is read: labels or mappings as for ``inputs``.
+    frequencies : array_like
+        The frequencies [Hz], >= 0.
+    at, include_controllers
+        The operating point and whether the controllers are in, where
+        ``system`` is a model; see :func:`exumodal.linearize`.
+    quantity : str, optional
+        ``"displacement"`` (default), ``"velocity"`` or ``"acceleration"`` of
+        the outputs.
+
+    Returns
+    -------
+    FrequencyResponse
+
+    Raises
+    ------
+    InputTypeError, ParameterError
+        For a system, inputs, outputs, frequencies or quantity that are not
+        what is described here, naming the item and what it must be.
+    ModelError
+        If P(i w) is singular at one of the frequencies: an undamped mode
+        exactly there, or a free body (a rigid-body mode) at 0 Hz.
+    """
+    owner = "frequency_response"
+    if quantity not in QUANTITIES:
+        raise ParameterError(f"{owner}: quantity must be one of {', '.join(map(repr, QUANTITIES))}, got {quantity!r}")
+    if isinstance(system, exu.MainSystem):
+        lin = linearize(system, at=at, include_controllers=include_controllers)
+    elif isinstance(system, LinearizedSystem):
+        lin = system
+    else:
+        raise InputTypeError(f"{owner}: system must be an exudyn.MainSystem or a LinearizedSystem, got {type(system).__name__}")
+    B, input_names = _signals(lin, owner, "input", inputs)
+    C, output_names = _signals(lin, owner, "output", outputs)
+    hz = _frequencies(owner, frequencies)
+    solve = _solver(lin)
+    values = np.empty((len(hz), C.shape[1], B.shape[1]), dtype=complex)
+    for i, omega in enumerate(2 * np.pi * hz):
+        values[i] = (1j * omega) ** QUANTITIES[quantity] * (C.T @ solve(omega, B))
+    return FrequencyResponse(
+        frequencies_hz=hz,
+        values=values,
+        outputs=output_names,
+        inputs=input_names,
+        quantity=quantity,
+        peaks=_peaks(lin, hz, values, output_names, input_names),
+    )
