@@ -105,12 +105,13 @@ def _signals(lin, owner, role, specs):
 
 def _frequencies(owner, frequencies):
     """The frequencies [Hz] as a 1-D float array (a number is one), or raise naming what they must be."""
+    error = ParameterError(f"{owner}: frequencies must be a non-empty 1-D sequence of finite values >= 0 [Hz], got {frequencies!r}")
     try:
         values = np.atleast_1d(np.asarray(frequencies, dtype=float))
     except (TypeError, ValueError):  # text, a mapping
-        values = np.full((1, 1), np.nan)
+        raise error from None
     if values.ndim != 1 or not len(values) or not np.all(np.isfinite(values)) or np.any(values < 0):
-        raise ParameterError(f"{owner}: frequencies must be a non-empty 1-D sequence of finite values >= 0 [Hz], got {frequencies!r}")
+        raise error
     return values
 
 
