@@ -4,6 +4,7 @@ from .controllers import Actuator, PDController, PIDController, Sensor, StateSpa
 from .control import from_controller
 from .eigen import modal_analysis, solve_modes
 from .frequency import FrequencyResponse, ResonancePeak, frequency_response
+from .sensitivity import LoopSensitivity, sensitivity, sensitivity_zone
 from .errors import (
     AccuracyWarning,
     ClosedLoopWarning,
@@ -44,6 +45,7 @@ __all__ = [
     "FrequencyResponse",
     "FailedPointsWarning",
     "InputTypeError",
+    "LoopSensitivity",
     "LinearizedSystem",
     "ModalResult",
     "ModelError",
@@ -76,6 +78,8 @@ __all__ = [
     "modal_analysis",
     "simulate",
     "solve_modes",
+    "sensitivity",
+    "sensitivity_zone",
     "sweep",
     "track_modes",
     "verify",

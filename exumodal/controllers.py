@@ -320,6 +320,10 @@ class LinearController:
         terms, rate = self._sensors[index]
         return [(coordinate, weight) for coordinate, weight, _ in terms], rate
 
+    def force_terms(self, index):
+        """((node, coordinate), weight) of force ``index``: where it acts and with which weight."""
+        return [(coordinate, weight) for coordinate, weight, _ in self._actuators[index]]
+
     @property
     def sensor_coordinate(self):
         """(node, coordinate) of the first tracked signal where it is one coordinate with weight 1, else None."""

@@ -103,7 +103,7 @@ def _signals(lin, owner, role, specs):
     return np.array(rows).T, tuple(name or f"{role}{k}" for k, name in enumerate(names))
 
 
-def _frequencies(owner, frequencies):
+def checked_frequencies(owner, frequencies):
     """The frequencies [Hz] as a 1-D float array (a number is one), or raise naming what they must be."""
     error = ParameterError(f"{owner}: frequencies must be a non-empty 1-D sequence of finite values >= 0 [Hz], got {frequencies!r}")
     try:
@@ -115,11 +115,11 @@ def _frequencies(owner, frequencies):
     return values
 
 
-def _singular(omega):
-    return ModelError(f"frequency_response: P(i w) is singular at {omega / (2 * np.pi):g} Hz (an undamped mode there, or a free body at 0 Hz)")
+def _singular(owner, omega):
+    return ModelError(f"{owner}: P(i w) is singular at {omega / (2 * np.pi):g} Hz (an undamped mode there, or a free body at 0 Hz)")
 
 
-def _solver(lin):
+def harmonic_solver(lin, owner):
     """A function of omega solving P(i omega) X = B (bordered by the constraints) for the coordinates' rows of X."""
     n, G = lin.size, lin.constraint_jacobian
     if lin.is_sparse:
@@ -131,7 +131,7 @@ def _solver(lin):
             try:
                 factors = scipy.sparse.linalg.splu(bordered)
             except RuntimeError as error:  # SuperLU: "Factor is exactly singular"
-                raise _singular(omega) from error
+                raise _singular(owner, omega) from error
             return factors.solve(np.vstack([B, np.zeros((G.shape[0], B.shape[1]))]).astype(complex))[:n]
 
         return solve
@@ -145,7 +145,7 @@ def _solver(lin):
         try:
             return np.linalg.solve(bordered, rhs)[:n]
         except np.linalg.LinAlgError as error:
-            raise _singular(omega) from error
+            raise _singular(owner, omega) from error
 
     return solve
 
@@ -220,8 +220,8 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
         raise InputTypeError(f"{owner}: system must be an exudyn.MainSystem or a LinearizedSystem, got {type(system).__name__}")
     B, input_names = _signals(lin, owner, "input", inputs)
     C, output_names = _signals(lin, owner, "output", outputs)
-    hz = _frequencies(owner, frequencies)
-    solve = _solver(lin)
+    hz = checked_frequencies(owner, frequencies)
+    solve = harmonic_solver(lin, owner)
     values = np.empty((len(hz), C.shape[1], B.shape[1]), dtype=complex)
     for i, omega in enumerate(2 * np.pi * hz):
         values[i] = (1j * omega) ** QUANTITIES[quantity] * (C.T @ solve(omega, B))

@@ -1,0 +1,176 @@
+"""exumodal.sensitivity (issue 23, item 2): each loop broken at its controller's output, S = (I + L)^-1, T = I - S.
+
+References, independent of exumodal:
+- the reference's 1-DOF PD loop, plant m x'' + c x' + k x = u, u = -(kp + kd s) x:
+  S = (m s^2 + c s + k) / (m s^2 + (c + kd) s + k + kp)  (the issue's closed form, 1e-12);
+- its peak with c = 0, from d|S|^2 / d(w^2) = 0 by hand: with a = k - m w^2,
+  a = 2 (m kp^2 + kd^2 k) / (kd^2 - 2 m kp) and max|S|^2 = a^2 / ((a + kp)^2 + kd^2 w^2)
+  (m = 1, k = 100, kp = 44, kd = 4.8: w = 15.18 rad/s, max|S| = 1.154; 1e-9);
+- a PID with a filtered derivative on the same mass: S = 1 / (1 + C(s) G(s)) with C = kp + ki / s + kd s / (1 + T_f s)
+  and G = 1 / (m s^2 + c s + k), written out here;
+- python-control's stability_margins of L = C(s) G(s), G from python-control on the *open-loop* linearization
+  (include_controllers=False) and C the PD's transfer function: the non-collocated two-mass loop of
+  examples/two_mass_noncollocated.py (gain and phase margins, their crossover frequencies, the stability margin);
+- a MIMO loop (two sensed masses, two forces, a 2 x 2 static gain): S = (I + K G)^-1 by numpy from python-control's
+  open-loop frequency response, and its largest singular value.
+"""
+
+from pathlib import Path
+
+import exudyn as exu
+import numpy as np
+import pytest
+from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
+from numpy.testing import assert_allclose
+
+import exumodal
+from exumodal.models import one_dof
+
+ROOT = Path(__file__).resolve().parents[1]
+HZ = np.linspace(0.05, 10.0, 400)
+
+
+def one_dof_loop(**parameters):
+    mbs = exu.SystemContainer().AddSystem()
+    one_dof.build(mbs, **{**dict(m=1.0, k=100.0, c=7.2, kp=44.0, kd=4.8, force=0.0), **parameters})
+    (controller,) = exumodal.controllers_of(mbs)
+    return mbs, controller
+
+
+def test_the_one_dof_pd_loop_is_the_closed_form():
+    mbs, controller = one_dof_loop()
+    loop = exumodal.sensitivity(mbs, controller, HZ)
+    s = 2j * np.pi * HZ
+    S = (s**2 + 7.2 * s + 100.0) / (s**2 + 12.0 * s + 144.0)
+    assert loop.S.shape == loop.T.shape == loop.L.shape == (len(HZ), 1, 1)
+    assert_allclose(loop.S[:, 0, 0], S, rtol=1e-12)
+    assert_allclose(loop.T[:, 0, 0], 1.0 - S, rtol=1e-12)
+    assert_allclose(loop.L[:, 0, 0], (44.0 + 4.8 * s) / (s**2 + 7.2 * s + 100.0), rtol=1e-12)
+    assert loop.controller == controller.name and loop.closed_loop_stable
+
+
+def test_the_peak_of_s_is_refined_to_the_closed_form():
+    """c = 0: max|S| and its frequency by hand (see the module docstring), not the grid's largest value."""
+    m, k, kp, kd = 1.0, 100.0, 44.0, 4.8
+    mbs, controller = one_dof_loop(c=0.0)
+    loop = exumodal.sensitivity(mbs, controller, np.linspace(0.1, 10.0, 50))
+    a = 2 * (m * kp**2 + kd**2 * k) / (kd**2 - 2 * m * kp)
+    w2 = (k - a) / m
+    assert_allclose(loop.max_abs, np.sqrt(a**2 / ((a + kp) ** 2 + kd**2 * w2)), rtol=1e-9)
+    assert_allclose(loop.max_abs, 1.15379, rtol=1e-5)
+    assert_allclose(loop.max_frequency_hz, np.sqrt(w2) / (2 * np.pi), rtol=1e-5)
+    assert not loop.peak_at_grid_edge
+    assert loop.zone == "A"
+    assert_allclose(loop.stability_margin, 1.0 / loop.max_abs, rtol=1e-15)
+
+
+def test_a_peak_at_the_end_of_the_grid_is_said():
+    """A grid from S's zero (the plant's 1.59 Hz) to below its peak (2.42 Hz): the largest value is the grid's last, and
+    the result says so."""
+    mbs, controller = one_dof_loop(c=0.0)
+    loop = exumodal.sensitivity(mbs, controller, np.linspace(1.7, 2.2, 20))
+    assert loop.peak_at_grid_edge and loop.max_frequency_hz == 2.2
+
+
+def test_a_filtered_pid_loop_with_controller_states():
+    m, k, c, kp, ki, kd, tf = 1.0, 100.0, 2.0, 60.0, 30.0, 6.0, 0.01
+    mbs = exu.SystemContainer().AddSystem()
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
+    mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=m))
+    mass = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, mass], stiffness=k, damping=c))
+    controller = exumodal.PIDController(mbs, sensor=mass, kp=kp, ki=ki, kd=kd, derivative_filter=tf, name="pid")
+    loop = exumodal.sensitivity(mbs, "pid", HZ)
+    s = 2j * np.pi * HZ
+    L = (kp + ki / s + kd * s / (1 + tf * s)) / (m * s**2 + c * s + k)
+    assert_allclose(loop.S[:, 0, 0], 1.0 / (1.0 + L), rtol=1e-11)
+    assert_allclose(loop.L[:, 0, 0], L, rtol=1e-10)
+    assert loop.controller == controller.name == "pid"
+
+
+def test_margins_of_the_non_collocated_loop_equal_python_control():
+    control = pytest.importorskip("control")
+    mbs = exu.SystemContainer().AddSystem()
+    model = exumodal.load_model(ROOT / "examples" / "two_mass_noncollocated.py").build(mbs)
+    m1, m2 = (f"node{mbs.GetMarker(marker)['nodeNumber']}/q0" for marker in model["markers"])
+    plant = exumodal.linearize(mbs, include_controllers=False, at="static").to_statespace(inputs=[m2], outputs=[m1])
+    L = control.tf(plant) * control.tf([0.5, 40.0], [1.0])  # the example's kd, kp
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(L)
+    loop = exumodal.sensitivity(mbs, model["controller"], np.linspace(0.01, 6.0, 600), at="static")
+    assert np.isfinite([gm, pm, wpc, wgc]).all()
+    assert_allclose(loop.gain_margin, gm, rtol=1e-8)
+    assert_allclose(loop.phase_margin_deg, pm, rtol=1e-8)
+    assert_allclose(loop.phase_crossover_hz, wpc / (2 * np.pi), rtol=1e-8)
+    assert_allclose(loop.gain_crossover_hz, wgc / (2 * np.pi), rtol=1e-8)
+    assert_allclose(loop.stability_margin, sm, rtol=1e-6)
+    assert_allclose(loop.max_frequency_hz, wms / (2 * np.pi), rtol=1e-4)
+
+
+def test_an_unstable_loop_is_said():
+    """kd = 2 makes the non-collocated loop unstable (the example's docstring): S is no steady-state response then."""
+    mbs = exu.SystemContainer().AddSystem()
+    model = exumodal.load_model(ROOT / "examples" / "two_mass_noncollocated.py").build(mbs, kd=2.0)
+    with pytest.warns(exumodal.AccuracyWarning, match="the closed loop is unstable"):
+        loop = exumodal.sensitivity(mbs, model["controller"], HZ, at="static")
+    assert not loop.closed_loop_stable
+
+
+def two_forces_two_sensors():
+    """ground -k- mass 1 -k- mass 2, each sensed and pushed: a 2 x 2 static gain."""
+    mbs = exu.SystemContainer().AddSystem()
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    markers, previous = [], ground
+    for mass in (1.0, 0.5):
+        node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
+        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=mass))
+        markers.append(mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0)))
+        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[previous, markers[-1]], stiffness=80.0, damping=0.3))
+        previous = markers[-1]
+    gain = np.array([[30.0, 5.0], [-4.0, 20.0]])
+    controller = exumodal.StateSpaceController(mbs, sensors=markers, D=gain)
+    return mbs, controller, gain, markers
+
+
+def test_a_mimo_loop_is_inverse_of_i_plus_kg():
+    control = pytest.importorskip("control")
+    mbs, controller, gain, markers = two_forces_two_sensors()
+    names = [f"node{mbs.GetMarker(marker)['nodeNumber']}/q0" for marker in markers]
+    plant = exumodal.linearize(mbs, include_controllers=False).to_statespace(inputs=names, outputs=names)
+    G = np.moveaxis(control.frequency_response(plant, 2 * np.pi * HZ).complex, -1, 0)
+    S = np.linalg.inv(np.eye(2) + gain @ G)
+    loop = exumodal.sensitivity(mbs, controller, HZ)
+    assert_allclose(loop.S, S, rtol=1e-10, atol=1e-12)
+    assert_allclose(loop.T, np.eye(2) - S, rtol=1e-10, atol=1e-12)
+    grid_peak = np.linalg.svd(S, compute_uv=False)[:, 0].max()
+    assert grid_peak <= loop.max_abs < grid_peak * 1.01
+    assert loop.gain_margin is None and loop.phase_margin_deg is None  # margins are SISO (python-control's too)
+
+
+@pytest.mark.parametrize(
+    "controller, frequencies, error, message",
+    [
+        ("pd9", HZ, exumodal.ParameterError, "controller 'pd9' is not one of this system's controllers: pd0"),
+        (3.0, HZ, exumodal.InputTypeError, "controller must be an exumodal controller or its name, got float"),
+        ("pd0", [-1.0], exumodal.ParameterError, r"frequencies must be a non-empty 1-D sequence of finite values >= 0 \[Hz\]"),
+    ],
+    ids=["unknown-name", "not-a-controller", "negative-frequency"],
+)
+def test_bad_input_names_the_item(controller, frequencies, error, message):
+    mbs, _ = one_dof_loop()
+    with pytest.raises(error, match=message):
+        exumodal.sensitivity(mbs, controller, frequencies)
+
+
+def test_a_linearization_is_refused_with_the_reason():
+    mbs, controller = one_dof_loop()
+    with pytest.raises(exumodal.InputTypeError, match="system must be an exudyn.MainSystem .* got LinearizedSystem"):
+        exumodal.sensitivity(exumodal.linearize(mbs), controller, HZ)
+
+
+@pytest.mark.parametrize(
+    "peak, zone", [(2.99, "A"), (3.0, "B"), (3.99, "B"), (4.0, "C"), (4.99, "C"), (5.0, "D"), (12.0, "D")]
+)
+def test_iso_14839_3_zones(peak, zone):
+    """The zone limits of ISO 14839-3 on the peak of S: 3 (9.5 dB), 4 (12 dB), 5 (14 dB)."""
+    assert exumodal.sensitivity_zone(peak) == zone
