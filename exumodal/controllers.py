@@ -178,6 +178,7 @@ class LinearController:
         # the reference terms B r (state rows) and W D r (actuated rows): a constant one in the object's force vector,
         # a function of time as a load per row that has one (a PD controller's always a load, as it ever was)
         gains = np.vstack([W @ r.D_r, r.B_r])
+        self._reference_gains = gains
         in_object = not callable(self.reference) and not self._reference_loads
         K, D = np.zeros((n, n)), np.zeros((n, n))
         K[:size, :size], D[:size, :size] = W @ r.D_y @ C_q, W @ r.D_y @ C_v
@@ -319,6 +320,27 @@ class LinearController:
         """((node, coordinate), weight) of sensed signal ``index``, and whether it is a rate."""
         terms, rate = self._sensors[index]
         return [(coordinate, weight) for coordinate, weight, _ in terms], rate
+
+    def reference_inputs(self, lin):
+        """Per reference of the controller, its name and the forces (value, rate) it adds to ``lin``'s coordinates.
+
+        A harmonic reference ``r e^{i w t}`` adds ``(value + i w rate) r``
+        (the rate is nonzero where the realization takes the reference's
+        derivative as a reference of its own). Raises a ModelError where the
+        controller's feedback is not in ``lin`` (linearized without the
+        controllers)."""
+        if self.name not in lin.controllers:
+            raise ModelError(f"{type(self).__name__} {self.name!r}: its feedback is not in the linearization (linearized without "
+                             "the controllers?): its reference has no loop to enter")
+        labels = lin.model_labels
+        local = [i for node in self._nodes for i in sorted((i for i, label in enumerate(labels) if label.node == node), key=lambda i: labels[i].coordinate)]
+        if len(local) != len(self._reference_gains):
+            raise ModelError(f"{type(self).__name__} {self.name!r}: its coordinates are not all in the linearization")
+        to_model = lin.to_model
+        weights = np.zeros((len(labels), self._reference_gains.shape[1]))
+        weights[local] = self._reference_gains
+        forces = np.asarray(to_model.T @ weights)
+        return [(name, forces[:, k], np.zeros(lin.size)) for k, name in enumerate(self._names("r", forces.shape[1]))]
 
     def force_terms(self, index):
         """((node, coordinate), weight) of force ``index``: where it acts and with which weight."""
@@ -503,6 +525,14 @@ class PIDController(LinearController):
         if self._reference_rate:
             return lambda t: reference(t)
         return lambda t: (reference(t)[0],)
+
+    def reference_inputs(self, lin):
+        """x_ref, with v_ref = i w x_ref where the derivative takes the reference's rate (see :meth:`LinearController.reference_inputs`)."""
+        references = super().reference_inputs(lin)
+        if not self._reference_rate:
+            return references
+        (_, value, _), (_, rate, _) = references
+        return [(self.name, value, rate)]
 
     @property
     def tracked(self):

@@ -20,9 +20,11 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from .control import coordinate_weights
+from .controllers import LinearController
 from .eigen import solve_modes
 from .errors import InputTypeError, ModelError, ParameterError
 from .linearize import LinearizedSystem, linearize
+from .progress import checked_progress, progress_bar
 
 #: what an output reads, and the power of i w it multiplies the displacement by
 QUANTITIES = {"displacement": 0, "velocity": 1, "acceleration": 2}
@@ -96,11 +98,21 @@ class FrequencyResponse:
 
 
 def _signals(lin, owner, role, specs):
-    """(n x len(specs)) weights and names of inputs or outputs: a sequence of labels, indices or mappings."""
+    """(n x len(specs)) weights and names of inputs or outputs: a sequence of labels, indices or mappings; for inputs
+    also controllers, whose references enter with weights (value, rate): (n x len(specs)) each, rate None for none."""
     if isinstance(specs, (str, dict)) or not isinstance(specs, (list, tuple)) or not specs:
-        raise InputTypeError(f"{owner}: {role}s must be a non-empty list of coordinate labels (or {{label: weight}} mappings), got {specs!r}")
-    rows, names = zip(*[coordinate_weights(lin, owner, role, spec) for spec in specs])
-    return np.array(rows).T, tuple(name or f"{role}{k}" for k, name in enumerate(names))
+        raise InputTypeError(f"{owner}: {role}s must be a non-empty list of coordinate labels (or {{label: weight}} mappings"
+                             f"{', or controllers' if role == 'input' else ''}), got {specs!r}")
+    columns = []
+    for spec in specs:
+        if isinstance(spec, LinearController) and role == "input":
+            columns += spec.reference_inputs(lin)
+        else:
+            row, name = coordinate_weights(lin, owner, role, spec)
+            columns.append((name or f"{role}{len(columns)}", row, np.zeros(lin.size)))
+    names, values, rates = zip(*columns)
+    rates = np.array(rates).T
+    return np.array(values).T, (rates if rates.any() else None), tuple(names)
 
 
 def checked_frequencies(owner, frequencies):
@@ -172,7 +184,7 @@ def _peaks(lin, frequencies, values, outputs, inputs):
     return tuple(sorted(peaks, key=lambda peak: peak.frequency_hz))
 
 
-def frequency_response(system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement"):
+def frequency_response(system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement", progress=None):
     """The exact frequency response of a linearized system (the closed loop, with its controllers' states).
 
     Parameters
@@ -184,7 +196,10 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
         Where unit harmonic forces enter: coordinate labels (``"node1/q0"``,
         a :class:`exumodal.CoordinateLabel`, an index into the
         linearization's coordinates) or mappings ``{label: weight}`` (a joint
-        torque between two bodies: ``{child: 1, parent: -1}``).
+        torque between two bodies: ``{child: 1, parent: -1}``); or
+        controllers: a unit harmonic reference of each (a PID's x_ref, with
+        v_ref its rate; one input per reference of a
+        :class:`exumodal.StateSpaceController`, named ``name/r<k>``).
     outputs : sequence
         What is read: labels or mappings as for ``inputs``.
     frequencies : array_like
@@ -195,6 +210,9 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
     quantity : str, optional
         ``"displacement"`` (default), ``"velocity"`` or ``"acceleration"`` of
         the outputs.
+    progress : bool or None, optional
+        A progress bar on stderr: None (default) on a terminal once the run
+        takes 2 s, True always, False never.
 
     Returns
     -------
@@ -210,6 +228,7 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
         exactly there, or a free body (a rigid-body mode) at 0 Hz.
     """
     owner = "frequency_response"
+    checked_progress(owner, progress)
     if quantity not in QUANTITIES:
         raise ParameterError(f"{owner}: quantity must be one of {', '.join(map(repr, QUANTITIES))}, got {quantity!r}")
     if isinstance(system, exu.MainSystem):
@@ -218,13 +237,19 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
         lin = system
     else:
         raise InputTypeError(f"{owner}: system must be an exudyn.MainSystem or a LinearizedSystem, got {type(system).__name__}")
-    B, input_names = _signals(lin, owner, "input", inputs)
-    C, output_names = _signals(lin, owner, "output", outputs)
+    B, B_rate, input_names = _signals(lin, owner, "input", inputs)
+    C, _, output_names = _signals(lin, owner, "output", outputs)
     hz = checked_frequencies(owner, frequencies)
     solve = harmonic_solver(lin, owner)
     values = np.empty((len(hz), C.shape[1], B.shape[1]), dtype=complex)
+    bar = progress_bar(owner, progress, len(hz), "frequency")
     for i, omega in enumerate(2 * np.pi * hz):
-        values[i] = (1j * omega) ** QUANTITIES[quantity] * (C.T @ solve(omega, B))
+        forces = B if B_rate is None else B + 1j * omega * B_rate
+        values[i] = (1j * omega) ** QUANTITIES[quantity] * (C.T @ solve(omega, forces))
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
     return FrequencyResponse(
         frequencies_hz=hz,
         values=values,

@@ -34,12 +34,12 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm import tqdm
 
 from .boundaries import BOUNDARY_TOLERANCE, brackets_of, boundary_of, refine
 from .checks import positive_number
 from .eigen import check_solve_options
 from .errors import FailedPointsWarning, InputTypeError, ParameterError, SweepError
+from .progress import progress_bar
 from .executors import Builder, Runner, SerialExecutor, SweepFailure, check_picklable, default_executor, describe
 from .results import Frequencies
 from .scripts import builder_parameters, load_model
@@ -259,15 +259,6 @@ def _say_failures(owner, failures, count):
         )
 
 
-def _progress(progress, total):
-    if progress is not None and not isinstance(progress, bool):
-        raise InputTypeError(f"sweep: progress must be True, False or None (on a terminal, for sweeps of more than 2 s), got {progress!r}")
-    if progress is False:
-        return None
-    automatic = progress is None
-    return tqdm(total=total, desc="sweep", unit="point", file=sys.stderr, disable=None if automatic else False, delay=2.0 if automatic else 0.0, dynamic_ncols=True)
-
-
 def sweep(
     model,
     parameters,
@@ -384,7 +375,7 @@ def sweep(
     own = executor is None
     executor = default_executor(len(points)) if own else executor
     check_picklable(owner, builder, executor)
-    bar = _progress(progress, len(points))
+    bar = progress_bar("sweep", progress, len(points), "point")
     try:
         runner = Runner(executor, builder, options, bar)
         outcomes = runner.run(points)

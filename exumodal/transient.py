@@ -3,7 +3,6 @@
 import copy
 import dataclasses
 import math
-import sys
 import time as clock
 import warnings
 from collections.abc import Iterable
@@ -12,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 import exudyn as exu
 from exudyn.itemInterface import SensorNode
-from tqdm import tqdm
 
 from .checks import positive_number, real_number
 from .controllers import controllers_of
 from .eigen import solve_modes
 from .errors import AccuracyWarning, InputTypeError, NonEquilibriumWarning, ParameterError, SimulationError
+from .progress import checked_progress, progress_bar
 from .linearize import consistent_initial_state, coordinate_labels, coordinate_names, initial_first_order_rates, linearize
 from .rerun import RunLog, entity_path, open_file, recording_stream, rerun_enabled
 from .tracking import in_track_order
@@ -260,14 +259,6 @@ def _modes_along(mbs, history, times):
     return tuple(zip([time for time, _ in modes], in_track_order([result for _, result in modes])))
 
 
-def _progress_bar(owner, progress, steps, t_end):
-    """A tqdm bar of the steps (None where there is none): ``None`` (default) shows it on a terminal once a run takes 2 s."""
-    if progress is False:
-        return None
-    automatic = progress is None
-    return tqdm(total=steps, desc=owner, unit="step", file=sys.stderr, disable=None if automatic else False, delay=2.0 if automatic else 0.0, dynamic_ncols=True)
-
-
 def _modal_times(owner, modal_at, t_end):
     if isinstance(modal_at, (str, bytes)) or not isinstance(modal_at, Iterable):
         raise InputTypeError(f"{owner}: modal_at must be a sequence of times [s], e.g. [0.5], got {modal_at!r} ({type(modal_at).__name__})")
@@ -444,8 +435,7 @@ def simulate(
     modal_at = _modal_times(owner, modal_at, t_end)
     if scene_rate is not None:
         scene_rate = positive_number(owner, "scene_rate", scene_rate)
-    if progress is not None and not isinstance(progress, bool):
-        raise InputTypeError(f"{owner}: progress must be True, False or None (on a terminal, for runs of more than 2 s), got {progress!r}")
+    checked_progress(owner, progress)
 
     solver_settings = _settings(settings, t_end, steps, spectral_radius)
     sensors = _node_sensors(mbs)
@@ -469,7 +459,7 @@ def simulate(
             mbs.systemData.SetODE1Coordinates_t(rates, exu.ConfigurationType.Initial)
         log = None if stream is None else RunLog(stream, mbs, entity, step, scene_rate)
         recorder = _Recorder(mbs, sensors, steps)
-        bar = _progress_bar(owner, progress, steps, t_end)
+        bar = progress_bar(owner, progress, steps, "step")
         # between spectral radius 0 and 1, generalized-alpha has state a restart cannot carry: one block
         restartable = spectral_radius in (0.0, 1.0)
         done, size = 0, min(FIRST_BLOCK, steps) if restartable else steps

@@ -21,6 +21,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.models import cart_pendulum, one_dof
+from loops import filtered_pid_loop, two_forces_two_sensors
 
 ROOT = Path(__file__).resolve().parents[1]
 HZ = np.linspace(0.05, 5.0, 100)
@@ -166,3 +167,40 @@ def test_the_flexible_arm_against_a_40_digit_solve():
         x = mpmath.lu_solve(bordered, rhs)
         exact = np.array([complex(x[names.index(hub)]), complex(x[names.index(tip)])])
         assert_allclose(response.values[i, :, 0], exact, rtol=1e-6)
+
+
+def test_a_pd_reference_as_the_input_is_the_closed_form():
+    """The PD's reference x_ref (with v_ref = i w x_ref) to the mass: (kp + i w kd) / (k + kp - m w^2 + i w (c + kd))."""
+    mbs = one_dof_system()
+    (controller,) = exumodal.controllers_of(mbs)
+    response = exumodal.frequency_response(mbs, [controller], ["node0/q0"], HZ)
+    w = 2 * np.pi * HZ
+    assert_allclose(response.values[:, 0, 0], (44.0 + 4.8j * w) / (144.0 - w**2 + 12.0j * w), rtol=1e-12)
+    assert response.inputs == (controller.name,)
+
+
+def test_a_filtered_pid_reference_is_one_minus_its_sensitivity():
+    """A PID with a filtered derivative on the error: X / R = L / (1 + L), L = C(s) / (m s^2 + c s + k) written out."""
+    mbs, controller, L = filtered_pid_loop(2j * np.pi * HZ)
+    response = exumodal.frequency_response(mbs, [controller], [f"node{controller.signal_terms(0)[0][0][0][0]}/q0"], HZ)
+    assert_allclose(response.values[:, 0, 0], L / (1.0 + L), rtol=1e-11)
+
+
+def test_a_mimo_controller_has_one_input_per_reference():
+    """Two references of a 2 x 2 static gain K: y = (I + G K)^-1 G K r, G python-control's open loop (1e-10)."""
+    control = pytest.importorskip("control")
+    mbs, controller, gain, markers = two_forces_two_sensors()
+    names = [f"node{mbs.GetMarker(marker)['nodeNumber']}/q0" for marker in markers]
+    plant = exumodal.linearize(mbs, include_controllers=False).to_statespace(inputs=names, outputs=names)
+    G = np.moveaxis(control.frequency_response(plant, 2 * np.pi * HZ).complex, -1, 0)
+    expected = np.linalg.solve(np.eye(2) + G @ gain, G @ gain)
+    response = exumodal.frequency_response(mbs, [controller], names, HZ)
+    assert response.inputs == (f"{controller.name}/r0", f"{controller.name}/r1")
+    assert_allclose(response.values, expected, rtol=1e-10, atol=1e-13)
+
+
+def test_a_controller_input_needs_the_controllers_in():
+    mbs = one_dof_system()
+    (controller,) = exumodal.controllers_of(mbs)
+    with pytest.raises(exumodal.ModelError, match=r"its feedback is not in the linearization .linearized without the controllers\?\): its reference has no loop"):
+        exumodal.frequency_response(mbs, [controller], ["node0/q0"], HZ, include_controllers=False)

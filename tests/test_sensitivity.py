@@ -20,11 +20,11 @@ from pathlib import Path
 import exudyn as exu
 import numpy as np
 import pytest
-from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
 from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.models import one_dof
+from loops import filtered_pid_loop, two_forces_two_sensors
 
 ROOT = Path(__file__).resolve().parents[1]
 HZ = np.linspace(0.05, 10.0, 400)
@@ -73,17 +73,8 @@ def test_a_peak_at_the_end_of_the_grid_is_said():
 
 
 def test_a_filtered_pid_loop_with_controller_states():
-    m, k, c, kp, ki, kd, tf = 1.0, 100.0, 2.0, 60.0, 30.0, 6.0, 0.01
-    mbs = exu.SystemContainer().AddSystem()
-    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
-    node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
-    mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=m))
-    mass = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
-    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, mass], stiffness=k, damping=c))
-    controller = exumodal.PIDController(mbs, sensor=mass, kp=kp, ki=ki, kd=kd, derivative_filter=tf, name="pid")
+    mbs, controller, L = filtered_pid_loop(2j * np.pi * HZ)
     loop = exumodal.sensitivity(mbs, "pid", HZ)
-    s = 2j * np.pi * HZ
-    L = (kp + ki / s + kd * s / (1 + tf * s)) / (m * s**2 + c * s + k)
     assert_allclose(loop.S[:, 0, 0], 1.0 / (1.0 + L), rtol=1e-11)
     assert_allclose(loop.L[:, 0, 0], L, rtol=1e-10)
     assert loop.controller == controller.name == "pid"
@@ -114,22 +105,6 @@ def test_an_unstable_loop_is_said():
     with pytest.warns(exumodal.AccuracyWarning, match="the closed loop is unstable"):
         loop = exumodal.sensitivity(mbs, model["controller"], HZ, at="static")
     assert not loop.closed_loop_stable
-
-
-def two_forces_two_sensors():
-    """ground -k- mass 1 -k- mass 2, each sensed and pushed: a 2 x 2 static gain."""
-    mbs = exu.SystemContainer().AddSystem()
-    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
-    markers, previous = [], ground
-    for mass in (1.0, 0.5):
-        node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
-        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=mass))
-        markers.append(mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0)))
-        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[previous, markers[-1]], stiffness=80.0, damping=0.3))
-        previous = markers[-1]
-    gain = np.array([[30.0, 5.0], [-4.0, 20.0]])
-    controller = exumodal.StateSpaceController(mbs, sensors=markers, D=gain)
-    return mbs, controller, gain, markers
 
 
 def test_a_mimo_loop_is_inverse_of_i_plus_kg():

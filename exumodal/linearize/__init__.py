@@ -297,6 +297,7 @@ def linearize(mbs, *, include_controllers=True, at="initial", independent=None, 
         is_equilibrium=equilibrium,
         controller_states=model.info.controller_state_mask(equations.model_labels),
         operating_point=point,
+        controllers=tuple(controller.name for controller in model.info.controllers) if include_controllers else (),
     )
     if not include_controllers and lin.controller_states.any():
         lin = lin.without_coordinates(lin.controller_states)  # with the controllers' matrices taken out, nothing else touches them

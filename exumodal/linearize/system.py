@@ -182,6 +182,10 @@ class LinearizedSystem:
     spins : dict, optional
         {node: angular velocity [rad/s] at the operating point along the axes
         of that node's frame}, for the nodes of ``rotation_frames``; default none.
+    controllers : tuple of str, optional
+        The names of the exumodal controllers whose feedback M, D, K include
+        (:func:`exumodal.linearize` with ``include_controllers=True``);
+        default none.
     """
 
     M: np.ndarray
@@ -202,6 +206,7 @@ class LinearizedSystem:
     operating_point: OperatingPoint = None
     rotation_frames: dict = None
     spins: dict = None
+    controllers: tuple = ()
 
     def __post_init__(self):
         owner = "LinearizedSystem"
@@ -254,6 +259,7 @@ class LinearizedSystem:
         if not spins.keys() <= frames.keys():
             raise ParameterError(f"{owner}: spins has nodes {sorted(spins.keys() - frames.keys())} that rotation_frames does not")
         put("spins", spins)
+        put("controllers", tuple(str(name) for name in self.controllers))
 
     def without_coordinates(self, mask):
         """The system without the model coordinates of ``mask`` (bool per model coordinate), which nothing else may touch.

@@ -1,0 +1,35 @@
+"""Small controlled models of the frequency-domain tests, each with what the tests compare it with."""
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import MarkerNodeCoordinate, Node1D, NodePointGround, ObjectConnectorCoordinateSpringDamper, ObjectMass1D
+
+import exumodal
+
+
+def filtered_pid_loop(s, m=1.0, k=100.0, c=2.0, kp=60.0, ki=30.0, kd=6.0, tf=0.01):
+    """A mass on a spring-damper under a PID with a filtered derivative, and its loop gain at s written out."""
+    mbs = exu.SystemContainer().AddSystem()
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
+    mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=m))
+    mass = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[ground, mass], stiffness=k, damping=c))
+    controller = exumodal.PIDController(mbs, sensor=mass, kp=kp, ki=ki, kd=kd, derivative_filter=tf, name="pid")
+    return mbs, controller, (kp + ki / s + kd * s / (1 + tf * s)) / (m * s**2 + c * s + k)
+
+
+def two_forces_two_sensors():
+    """ground -k- mass 1 -k- mass 2, each sensed and pushed: a 2 x 2 static gain."""
+    mbs = exu.SystemContainer().AddSystem()
+    ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround()), coordinate=0))
+    markers, previous = [], ground
+    for mass in (1.0, 0.5):
+        node = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
+        mbs.AddObject(ObjectMass1D(nodeNumber=node, mass=mass))
+        markers.append(mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=0)))
+        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[previous, markers[-1]], stiffness=80.0, damping=0.3))
+        previous = markers[-1]
+    gain = np.array([[30.0, 5.0], [-4.0, 20.0]])
+    controller = exumodal.StateSpaceController(mbs, sensors=markers, D=gain)
+    return mbs, controller, gain, markers
