@@ -130,6 +130,21 @@ def rrd_components(path, entity, component):
     return rows
 
 
+def timeline_components(path, entity, component, timeline):
+    """{timeline value: the component's rows} of one entity, by Rerun's reader."""
+    import rerun as rr
+
+    rows = {}
+    for chunk in rr.chunk.RrdReader(str(path)).stream():
+        if chunk.entity_path != entity:
+            continue
+        batch = chunk.to_record_batch()
+        if component in batch.schema.names:
+            keys = batch.column(timeline).cast("int64").to_pylist() if timeline in batch.schema.names else [None] * batch.num_rows
+            rows.update(zip(keys, batch.column(component).to_pylist()))
+    return rows
+
+
 def assert_same_modes(actual, expected, rtol=1e-10):
     """Two solves of one system agree: eigenvalues to ``rtol`` relative, the same kinds, shapes equal up to scale.
 

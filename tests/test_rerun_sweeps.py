@@ -2,8 +2,7 @@
 
 import numpy as np
 import pytest
-import rerun as rr
-from helpers import blueprint_views, rrd_verifies
+from helpers import blueprint_views, rrd_verifies, timeline_components as components
 from numpy.testing import assert_allclose
 
 import exumodal
@@ -11,19 +10,6 @@ from exumodal.models import one_dof
 from exumodal.rerun import log_sweep
 
 ONE_DOF = dict(m=1.0, k=100.0, c=7.2, kp=44.0, kd=4.8, force=0.0)
-
-
-def components(path, entity, component, timeline):
-    """{timeline value: the component's rows} of one entity, by Rerun's reader."""
-    rows = {}
-    for chunk in rr.chunk.RrdReader(str(path)).stream():
-        if chunk.entity_path != entity:
-            continue
-        batch = chunk.to_record_batch()
-        if component in batch.schema.names:
-            keys = batch.column(timeline).cast("int64").to_pylist() if timeline in batch.schema.names else [None] * batch.num_rows
-            rows.update(zip(keys, batch.column(component).to_pylist()))
-    return rows
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,12 @@
 - :mod:`.modes`: animated mode shapes;
 - :mod:`.runs`: a transient logged block by block;
 - :mod:`.sweeps`: a parameter sweep (root locus, Campbell diagram, stability map);
+- :mod:`.frequency`: a frequency response (Bode views, peaks) and a loop's sensitivity (zones, Nyquist);
 - :mod:`.blueprints`: the default views.
 """
 
 from ..linearize import coordinate_names
+from .frequency import log_frequency_response, log_sensitivity
 from .modes import log_modes
 from .runs import RunLog
 from .scene import Scene
@@ -25,7 +27,9 @@ __all__ = [
     "coordinate_names",
     "disabled",
     "entity_path",
+    "log_frequency_response",
     "log_modes",
+    "log_sensitivity",
     "log_sweep",
     "open_file",
     "recording_stream",

@@ -10,7 +10,6 @@ size.
 """
 
 import numbers
-from os import PathLike
 
 import exudyn as exu
 import numpy as np
@@ -21,7 +20,7 @@ from ..linearize import coordinate_labels
 from ..results import ModalResult
 from .blueprints import log_view_coordinates, modes_layout
 from .scene import Scene
-from .streams import add_views, entity_path, open_file
+from .streams import add_views, entity_path, open_file, stream_or_path
 
 #: the largest displacement of an animated mode, as a fraction of the scene's size
 FRACTION = 0.1
@@ -176,12 +175,7 @@ def log_modes(result, mbs, rrd_or_stream, modes=None, amplitude=None, *, entity=
         if isinstance(amplitude, bool) or not isinstance(amplitude, numbers.Real) or not np.isfinite(amplitude) or amplitude <= 0:
             raise ParameterError(f"{owner}: amplitude must be a finite number > 0 or None, got {amplitude!r}")
         amplitude = float(amplitude)
-    if isinstance(rrd_or_stream, rr.RecordingStream):
-        stream, path = rrd_or_stream, None
-    elif isinstance(rrd_or_stream, (str, PathLike)):
-        stream, path = None, rrd_or_stream
-    else:
-        raise InputTypeError(f"{owner}: rrd_or_stream must be a file path or a rerun.RecordingStream, got {type(rrd_or_stream).__name__}")
+    stream, path = stream_or_path(owner, rrd_or_stream)
     scene = Scene(mbs)
     labels = coordinate_labels(mbs)
     if tuple(result.labels) != labels:

@@ -65,6 +65,32 @@ def recording_stream(owner, recording):
     return recording
 
 
+def stream_or_path(owner, rrd_or_stream):
+    """(stream, None) for a ``rerun.RecordingStream``, (None, path) for a file path, or an InputTypeError naming ``owner``."""
+    if isinstance(rrd_or_stream, rr.RecordingStream):
+        return rrd_or_stream, None
+    if isinstance(rrd_or_stream, (str, os.PathLike)):
+        return None, rrd_or_stream
+    raise InputTypeError(f"{owner}: rrd_or_stream must be a file path or a rerun.RecordingStream, got {type(rrd_or_stream).__name__}")
+
+
+def write_views(owner, rrd_or_stream, overwrite, log_views):
+    """Log into a file (opened here, complete on return; nothing where ``RERUN=off``) or a stream, and add the views.
+
+    ``log_views(stream)`` logs and returns (layout, timeline) for :func:`add_views`."""
+    stream, path = stream_or_path(owner, rrd_or_stream)
+    if path is not None:
+        stream = open_file(path, overwrite=overwrite, owner=owner)
+        if stream is None:  # RERUN=off, warned
+            return
+    try:
+        layout, timeline = log_views(stream)
+        add_views(stream, layout, timeline=timeline)
+    finally:
+        if path is not None:
+            stream.disconnect()
+
+
 #: the first bytes of a Rerun file, per version of its format
 RRD_MAGIC = (b"RRF2", b"RRF1", b"RRF0")
 
@@ -153,3 +179,28 @@ def add_views(stream, container, timeline=None):
 def time_column(seconds, timeline="time"):
     """A duration timeline in whole nanoseconds, rounded (Rerun would truncate 2.0315 s to 2.031499999 s)."""
     return rr.TimeColumn(timeline, duration=np.round(np.asarray(seconds, dtype=float) * 1e9).astype("timedelta64[ns]"))
+
+
+def scaled_timeline(name, values):
+    """A sequence timeline that reads in ``values`` (a parameter, frequencies): its name, each value's position, the factor.
+
+    A sequence timeline holds whole numbers, so the positions are the values
+    times the least power of ten (up to 10^6) that makes them whole, or that
+    puts 100 steps between the closest ones (rounded), and the name says the
+    factor (``kd x 100``, ``kd x 1000 (rounded)``).
+    """
+    values = np.asarray(values, dtype=float)
+    exact = next((digits for digits in range(7) if _is_whole(values * 10**digits)), None)
+    if exact is not None:
+        digits, rounded = exact, ""
+    else:  # 100 steps between the closest values (or of the one value)
+        spacing = np.diff(np.unique(values))
+        closest = spacing.min() if len(spacing) else float(np.max(np.abs(values)))
+        digits, rounded = min(6, max(0, int(np.ceil(np.log10(100.0 / closest))))), " (rounded)"
+    label = name if digits == 0 else f"{name} x {10**digits}{rounded}"
+    return label, np.round(values * 10**digits).astype(np.int64), 10**digits
+
+
+def _is_whole(values):
+    """Whether every value is a whole number (to round-off)."""
+    return np.allclose(values, np.round(values), rtol=0.0, atol=1e-9 * max(1.0, float(np.max(np.abs(values)))))

@@ -26,7 +26,6 @@ The root locus is drawn in Rerun's 2-D space, whose y axis points down, at
 """
 
 import numbers
-from os import PathLike
 
 import numpy as np
 import rerun as rr
@@ -34,7 +33,7 @@ import rerun.blueprint as rrb
 
 from ..errors import InputTypeError
 from .modes import _modes as mode_numbers
-from .streams import add_views, entity_path, open_file
+from .streams import entity_path, scaled_timeline, write_views
 
 #: the first and last colour of the sweep's points (dark blue to yellow), and the tracks' colours
 FIRST, LAST = np.array([40, 30, 120]), np.array([250, 220, 40])
@@ -45,28 +44,15 @@ STABLE_COLOURS, UNSTABLE_COLOURS, FAILED_COLOUR = ((200, 220, 245), (20, 60, 150
 def timeline_of(result):
     """The sweep's timeline, its name and each point's value on it.
 
-    A one-parameter grid's plots read in its parameter: a sequence timeline
-    holds whole numbers, so its values are the parameter's times the least
-    power of ten (up to 10^6) that makes them whole, or that puts 100 steps
-    between its closest points (rounded), and its name says the factor
-    (``kd x 100``). Else ``point``: the index in ``SweepResult.points``.
+    A one-parameter grid's plots read in its parameter
+    (:func:`~exumodal.rerun.streams.scaled_timeline`: ``kd x 100``). Else
+    ``point``: the index in ``SweepResult.points``.
     """
     ((name, values),) = result.axes.items() if len(result.axes) == 1 else (("point", ()),)
     if name == "point" or not all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in values):
         return "point", np.arange(len(result))
-    values = np.asarray(values, dtype=float)
-    exact = next((digits for digits in range(7) if _is_whole(values * 10**digits)), None)
-    if exact is not None:
-        digits, rounded = exact, ""
-    else:  # 100 steps between the closest points
-        digits, rounded = min(6, int(np.ceil(np.log10(100.0 / np.diff(np.unique(values)).min())))), " (rounded)"
-    label = name if digits == 0 else f"{name} x {10**digits}{rounded}"
-    return label, np.round(values * 10**digits).astype(np.int64)
-
-
-def _is_whole(values):
-    """Whether every value is a whole number (to round-off)."""
-    return np.allclose(values, np.round(values), rtol=0.0, atol=1e-9 * max(1.0, float(np.max(np.abs(values)))))
+    label, positions, _ = scaled_timeline(name, values)
+    return label, positions
 
 
 def _ramp(fractions, ends):
@@ -284,17 +270,4 @@ def log_sweep(result, rrd_or_stream, *, entity="sweep", modes=None, overwrite=Fa
         raise InputTypeError(f"{owner}: result must be an exumodal.SweepResult, got {type(result).__name__}")
     entity = entity_path(owner, "entity", entity)
     modes = [number - 1 for number in mode_numbers(owner, modes, result.eigenvalues.shape[1])]  # checked as log_modes checks them
-    if isinstance(rrd_or_stream, rr.RecordingStream):
-        stream, path = rrd_or_stream, None
-    elif isinstance(rrd_or_stream, (str, PathLike)):
-        stream, path = open_file(rrd_or_stream, overwrite=overwrite, owner=owner), rrd_or_stream
-        if stream is None:  # RERUN=off, warned
-            return
-    else:
-        raise InputTypeError(f"{owner}: rrd_or_stream must be a file path or a rerun.RecordingStream, got {type(rrd_or_stream).__name__}")
-    try:
-        layout, timeline = log_sweep_views(stream, result, entity, modes)
-        add_views(stream, layout, timeline=timeline)
-    finally:
-        if path is not None:
-            stream.disconnect()
+    write_views(owner, rrd_or_stream, overwrite, lambda stream: log_sweep_views(stream, result, entity, modes))
