@@ -24,7 +24,7 @@ from .controllers import LinearController
 from .eigen import solve_modes
 from .errors import InputTypeError, ModelError, ParameterError
 from .linearize import LinearizedSystem, linearize
-from .progress import checked_progress, progress_bar
+from .progress import checked_progress, tracked
 
 #: what an output reads, and the power of i w it multiplies the displacement by
 QUANTITIES = {"displacement": 0, "velocity": 1, "acceleration": 2}
@@ -242,14 +242,9 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
     hz = checked_frequencies(owner, frequencies)
     solve = harmonic_solver(lin, owner)
     values = np.empty((len(hz), C.shape[1], B.shape[1]), dtype=complex)
-    bar = progress_bar(owner, progress, len(hz), "frequency")
-    for i, omega in enumerate(2 * np.pi * hz):
+    for i, omega in enumerate(tracked(owner, progress, 2 * np.pi * hz, "frequency")):
         forces = B if B_rate is None else B + 1j * omega * B_rate
         values[i] = (1j * omega) ** QUANTITIES[quantity] * (C.T @ solve(omega, forces))
-        if bar is not None:
-            bar.update()
-    if bar is not None:
-        bar.close()
     return FrequencyResponse(
         frequencies_hz=hz,
         values=values,

@@ -36,3 +36,17 @@ def progress_bar(owner, progress, total, unit):
         return None
     automatic = progress is None
     return tqdm(total=total, desc=owner, unit=unit, file=sys.stderr, disable=None if automatic else False, delay=2.0 if automatic else 0.0, dynamic_ncols=True)
+
+
+def tracked(owner, progress, values, unit):
+    """Iterate over ``values`` (a sequence) with a :func:`progress_bar` of them, closed at the end."""
+    bar = progress_bar(owner, progress, len(values), unit)
+    if bar is None:
+        yield from values
+        return
+    try:
+        for value in values:
+            yield value
+            bar.update()
+    finally:
+        bar.close()

@@ -25,6 +25,7 @@ from .eigen import solve_modes
 from .errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
 from .frequency import checked_frequencies, harmonic_solver
 from .linearize import linearize
+from .progress import checked_progress, tracked
 
 #: ISO 14839-3 (Vibration of rotating machinery equipped with active magnetic bearings, part 3: evaluation of
 #: stability margin): the upper limits of the peak of |S| of zones A, B and C (9.5, 12 and 14 dB); above, zone D
@@ -207,7 +208,7 @@ def _margins(loop, hz, S, T):
     return gain_margin, phase_margin, phase_crossover, gain_crossover
 
 
-def sensitivity(system, controller, frequencies, *, at="initial"):
+def sensitivity(system, controller, frequencies, *, at="initial", progress=None):
     """The sensitivity of one controller's loop, broken at its output, with its peak, margins and ISO 14839-3 zone.
 
     Parameters
@@ -222,6 +223,9 @@ def sensitivity(system, controller, frequencies, *, at="initial"):
         are searched on them and refined between them.
     at : str, OperatingPoint or tuple, optional
         The operating point (see :func:`exumodal.linearize`).
+    progress : bool or None, optional
+        A progress bar on stderr: None (default) on a terminal once the run
+        takes 2 s, True always, False never.
 
     Returns
     -------
@@ -243,11 +247,12 @@ def sensitivity(system, controller, frequencies, *, at="initial"):
     owner = "sensitivity"
     if not isinstance(system, exu.MainSystem):
         raise InputTypeError(f"{owner}: system must be an exudyn.MainSystem (the model with its controllers), got {type(system).__name__}")
+    checked_progress(owner, progress)
     controller = _controller(system, owner, controller)
     hz = checked_frequencies(owner, frequencies)
     lin = linearize(system, at=at)
     loop = _loop(lin, owner, controller)
-    S, T = (np.array(values) for values in zip(*(loop(omega) for omega in 2 * np.pi * hz)))
+    S, T = (np.array(values) for values in zip(*(loop(omega) for omega in tracked(owner, progress, 2 * np.pi * hz, "frequency"))))
     with np.errstate(divide="ignore", invalid="ignore"):
         L = np.linalg.solve(S, T) if S.shape[1] > 1 else T / S
     largest = lambda f: np.linalg.norm(loop(2 * np.pi * f)[0], 2)  # noqa: E731 (the largest singular value)

@@ -143,6 +143,21 @@ def test_a_linearization_is_refused_with_the_reason():
         exumodal.sensitivity(exumodal.linearize(mbs), controller, HZ)
 
 
+def test_progress_bars_of_both_frequency_runs(capsys):
+    """progress=True shows tqdm's bar of the frequencies on stderr; None shows none when stderr is not a terminal."""
+    mbs, controller = one_dof_loop()
+    exumodal.sensitivity(mbs, controller, HZ, progress=True)
+    exumodal.frequency_response(mbs, [controller], ["node0/q0"], HZ[:50], progress=True)
+    err = capsys.readouterr().err
+    assert "sensitivity: 100%" in err and "400/400" in err
+    assert "frequency_response: 100%" in err and "50/50" in err
+    exumodal.sensitivity(mbs, controller, HZ)
+    exumodal.frequency_response(mbs, [controller], ["node0/q0"], HZ, progress=False)
+    assert capsys.readouterr().err == ""
+    with pytest.raises(exumodal.InputTypeError, match="sensitivity: progress must be True, False or None"):
+        exumodal.sensitivity(mbs, controller, HZ, progress="yes")
+
+
 @pytest.mark.parametrize(
     "peak, zone", [(2.99, "A"), (3.0, "B"), (3.99, "B"), (4.0, "C"), (4.99, "C"), (5.0, "D"), (12.0, "D")]
 )
