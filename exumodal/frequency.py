@@ -57,6 +57,16 @@ class ResonancePeak:
     mode: int | None
     eigenvalue: complex
 
+    @property
+    def natural_frequency_hz(self):
+        """|lambda| / 2 pi of the peak's mode [Hz]."""
+        return abs(self.eigenvalue) / (2 * np.pi)
+
+    @property
+    def damping_ratio(self):
+        """-Re lambda / |lambda| of the peak's mode (0 where lambda = 0)."""
+        return -self.eigenvalue.real / abs(self.eigenvalue) if self.eigenvalue else 0.0
+
 
 @dataclass(frozen=True)
 class FrequencyResponse:
@@ -95,6 +105,31 @@ class FrequencyResponse:
     def phase_deg(self):
         """The phase of ``values`` [degrees], in (-180, 180]."""
         return np.degrees(np.angle(self.values))
+
+    def table(self):
+        """The resonance peaks as text: per output-input pair its peaks with their modes, or where its largest value is.
+
+        Returns
+        -------
+        str
+        """
+        hz = self.frequencies_hz
+        header = f"{'output <- input':<28}  {'f [Hz]':>10}  {'|value|':>11}  {'dB':>8}  {'mode':>7}  {'f_n [Hz]':>10}  {'zeta':>8}"
+        rows = [f"resonance peaks of the {self.quantity} per unit input, {len(hz)} frequencies from {hz.min():.6g} to {hz.max():.6g} Hz",
+                header, "-" * len(header)]
+        for j, output in enumerate(self.outputs):
+            for k, input_ in enumerate(self.inputs):
+                pair = f"{output} <- {input_}"
+                peaks = [peak for peak in self.peaks if (peak.output, peak.input) == (output, input_)]
+                for peak in peaks:
+                    mode = "nearest" if peak.mode is None else peak.mode
+                    rows.append(f"{pair:<28}  {peak.frequency_hz:>10.6g}  {peak.magnitude:>11.5g}  {20 * np.log10(peak.magnitude):>8.2f}  "
+                                f"{mode:>7}  {peak.natural_frequency_hz:>10.6g}  {peak.damping_ratio:>8.4g}")
+                if not peaks:
+                    largest = int(np.argmax(self.magnitude[:, j, k]))
+                    rows.append(f"{pair:<28}  no peak inside the frequencies; the largest |value| {self.magnitude[largest, j, k]:.5g} "
+                                f"is at {hz[largest]:.6g} Hz")
+        return "\n".join(rows)
 
 
 def _signals(lin, owner, role, specs):

@@ -103,6 +103,36 @@ class LoopSensitivity:
     zone: str
     closed_loop_stable: bool | None
 
+    def summary(self):
+        """The peak, its zone, the margins and their crossovers as lines of text.
+
+        Returns
+        -------
+        str
+        """
+        decibels = lambda ratio: 20 * np.log10(ratio)  # noqa: E731
+        edge = " (at the end of the frequencies: the peak may lie outside them)" if self.peak_at_grid_edge else ""
+        limits = ", ".join(f"{zone} below {limit:g} = {decibels(limit):.1f} dB" for limit, zone in ISO_14839_3_LIMITS)
+        lines = [
+            f"loop of {self.controller}, broken at its output, {len(self.frequencies_hz)} frequencies "
+            f"from {self.frequencies_hz.min():.6g} to {self.frequencies_hz.max():.6g} Hz",
+            f"max |S| {self.max_abs:.6g} ({decibels(self.max_abs):.2f} dB) at {self.max_frequency_hz:.6g} Hz{edge}",
+            f"ISO 14839-3 zone {self.zone} ({limits}, else D)",
+            f"stability margin 1 / max|S| = {self.stability_margin:.6g}",
+        ]
+        if self.gain_margin is None:
+            lines.append("gain and phase margins: of one force's loops only (this one has several)")
+        else:
+            lines += [
+                f"gain margin {self.gain_margin:.6g} ({decibels(self.gain_margin):.2f} dB) at {self.phase_crossover_hz:.6g} Hz"
+                if np.isfinite(self.phase_crossover_hz) else "gain margin inf: L crosses the negative real axis at none of the frequencies",
+                f"phase margin {self.phase_margin_deg:.6g} deg at {self.gain_crossover_hz:.6g} Hz"
+                if np.isfinite(self.gain_crossover_hz) else "phase margin inf: |L| = 1 at none of the frequencies",
+            ]
+        if self.closed_loop_stable is False:
+            lines.append("the closed loop is UNSTABLE: S is no steady-state response")
+        return "\n".join(lines)
+
 
 def _controller(mbs, owner, controller):
     found = controllers_of(mbs)

@@ -67,6 +67,17 @@ def test_a_resonance_peak_is_found_with_its_mode():
     assert_allclose(peak.magnitude, 1.0 / abs(144.0 - w**2 + 0.5j * w), rtol=1e-12)
     assert peak.mode == 1 and peak.output == peak.input == "node0/q0"
     assert_allclose(peak.eigenvalue, complex(-0.25, np.sqrt(144.0 - 0.0625)), rtol=1e-12)
+    assert_allclose([peak.natural_frequency_hz, peak.damping_ratio], [omega_n / (2 * np.pi), zeta], rtol=1e-12)
+    (row,) = [line for line in response.table().splitlines() if line.startswith("node0/q0 <- node0/q0")]
+    assert_allclose([float(v) for v in row.split()[3:]], [peak.frequency_hz, peak.magnitude, 20 * np.log10(peak.magnitude), 1, omega_n / (2 * np.pi), zeta], rtol=5e-4)  # 4 digits of zeta
+
+
+def test_a_pair_without_a_peak_says_where_its_largest_value_is():
+    """Above the resonance (3-5 Hz, w_n = 12 rad/s = 1.91 Hz) |X / F| falls: no peak, the largest at 3 Hz, 1 / |144 - w^2 + 0.5 i w|."""
+    response = exumodal.frequency_response(one_dof_system(c=0.5, kd=0.0), ["node0/q0"], ["node0/q0"], np.linspace(3.0, 5.0, 21))
+    w = 2 * np.pi * 3.0
+    assert response.peaks == ()
+    assert f"no peak inside the frequencies; the largest |value| {1 / abs(144.0 - w**2 + 0.5j * w):.5g} is at 3 Hz" in response.table()
 
 
 def test_the_cart_pendulum_through_its_constraint():

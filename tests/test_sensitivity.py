@@ -15,6 +15,7 @@ References, independent of exumodal:
   open-loop frequency response, and its largest singular value.
 """
 
+import re
 from pathlib import Path
 
 import exudyn as exu
@@ -96,6 +97,12 @@ def test_margins_of_the_non_collocated_loop_equal_python_control():
     assert_allclose(loop.gain_crossover_hz, wgc / (2 * np.pi), rtol=1e-8)
     assert_allclose(loop.stability_margin, sm, rtol=1e-6)
     assert_allclose(loop.max_frequency_hz, wms / (2 * np.pi), rtol=1e-4)
+    text = loop.summary()  # the printed numbers are python-control's to their 6 digits
+    number = r"([-+0-9.e]+)"
+    assert_allclose([float(v) for v in re.search(rf"gain margin {number} \(.* dB\) at {number} Hz", text).groups()], [gm, wpc / (2 * np.pi)], rtol=1e-5)
+    assert_allclose([float(v) for v in re.search(rf"phase margin {number} deg at {number} Hz", text).groups()], [pm, wgc / (2 * np.pi)], rtol=1e-5)
+    assert_allclose(float(re.search(rf"max \|S\| {number} ", text)[1]), 1 / sm, rtol=1e-5)
+    assert "ISO 14839-3 zone D (A below 3 = 9.5 dB, B below 4 = 12.0 dB, C below 5 = 14.0 dB, else D)" in text
 
 
 def test_an_unstable_loop_is_said():
@@ -141,6 +148,16 @@ def test_a_linearization_is_refused_with_the_reason():
     mbs, controller = one_dof_loop()
     with pytest.raises(exumodal.InputTypeError, match="system must be an exudyn.MainSystem .* got LinearizedSystem"):
         exumodal.sensitivity(exumodal.linearize(mbs), controller, HZ)
+
+
+def test_a_loop_without_crossings_says_so():
+    """The 1-DOF PD loop: L = (kp + kd s) / (m s^2 + c s + k) lags by less than 180 deg at every frequency (at most
+    180 deg from the mass-spring, less the PD's lead), so it never crosses the negative real axis: gain margin inf,
+    said in words."""
+    mbs, controller = one_dof_loop()
+    loop = exumodal.sensitivity(mbs, controller, HZ)
+    assert loop.gain_margin == np.inf and np.isnan(loop.phase_crossover_hz)
+    assert "gain margin inf: L crosses the negative real axis at none of the frequencies" in loop.summary()
 
 
 def test_progress_bars_of_both_frequency_runs(capsys):

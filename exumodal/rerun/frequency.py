@@ -62,12 +62,10 @@ def _pairs(response):
 
 
 def _peak_text(response):
-    lines = [f"### {response.quantity} per force: the resonance peaks", "", "| output <- input | f [Hz] | magnitude | mode | f_n [Hz] | zeta |", "|---|---|---|---|---|---|"]
+    lines = [f"### {response.quantity} per unit input: the resonance peaks", "", "| output <- input | f [Hz] | magnitude | mode | f_n [Hz] | zeta |", "|---|---|---|---|---|---|"]
     for peak in response.peaks:
-        value = peak.eigenvalue
-        zeta = -value.real / abs(value) if value else 0.0
         mode = "nearest" if peak.mode is None else peak.mode
-        lines.append(f"| {peak.output} <- {peak.input} | {peak.frequency_hz:.5g} | {peak.magnitude:.4g} | {mode} | {abs(value) / (2 * np.pi):.5g} | {zeta:.3g} |")
+        lines.append(f"| {peak.output} <- {peak.input} | {peak.frequency_hz:.5g} | {peak.magnitude:.4g} | {mode} | {peak.natural_frequency_hz:.5g} | {peak.damping_ratio:.3g} |")
     if not response.peaks:
         lines.append("| (no peak inside the frequencies) | | | | | |")
     return "\n".join(lines)
@@ -104,24 +102,8 @@ def log_frequency_response_views(stream, response, entity):
 
 
 def _margin_text(loop):
-    edge = " (at the end of the frequencies: the peak may lie outside them)" if loop.peak_at_grid_edge else ""
-    lines = [
-        f"### loop of {loop.controller}, broken at its output",
-        "",
-        f"- **max |S|** {loop.max_abs:.6g} ({_decibels(loop.max_abs):.2f} dB) at {loop.max_frequency_hz:.6g} Hz{edge}",
-        f"- **ISO 14839-3 zone {loop.zone}** (A below 3 = 9.5 dB, B below 4 = 12 dB, C below 5 = 14 dB, else D)",
-        f"- stability margin 1 / max|S| = {loop.stability_margin:.6g}",
-    ]
-    if loop.gain_margin is not None:
-        lines += [
-            f"- gain margin {loop.gain_margin:.6g} ({_decibels(loop.gain_margin):.2f} dB) at {loop.phase_crossover_hz:.6g} Hz",
-            f"- phase margin {loop.phase_margin_deg:.6g} deg at {loop.gain_crossover_hz:.6g} Hz",
-        ]
-    else:
-        lines.append("- gain and phase margins: one force's loops only (this one has several)")
-    if loop.closed_loop_stable is False:
-        lines.append("- **the closed loop is unstable**: S is no steady-state response")
-    return "\n".join(lines)
+    title, *lines = loop.summary().splitlines()
+    return "\n".join([f"### {title}", "", *(f"- {line}" for line in lines)])
 
 
 def _nyquist(stream, path, loop):
