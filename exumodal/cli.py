@@ -4,7 +4,10 @@
 transients to a Rerun file); ``exumodal modes SCRIPT`` prints the closed-loop
 modal table of a model script; ``exumodal verify SCRIPT`` compares it with a
 transient of the same model; ``exumodal sweep SCRIPT`` tracks its modes and
-stability over a grid of parameters.
+stability over a grid of parameters; ``exumodal frf SCRIPT`` prints its
+closed-loop frequency response and its resonance peaks, ``exumodal
+sensitivity SCRIPT`` a controller's loop sensitivity, peak, ISO 14839-3 zone
+and margins.
 
 Its output is an interface for scripts and CI pipelines: results on stdout
 (with ``--json``, JSON only: whatever the model script prints goes to stderr),
@@ -28,13 +31,16 @@ import exudyn as exu
 import numpy as np
 
 from . import identify
-from .rerun import log_modes, log_sweep
+from .rerun import log_frequency_response, log_modes, log_sensitivity, log_sweep
 from .rerun import streams as rerun_logging
 from .checks import nonnegative_number, positive_integer, positive_number
+from .controllers import controllers_of
 from .eigen import modal_analysis
 from .errors import ExumodalError, FailedPointsWarning, InputTypeError, OutputPathError, ParameterError, one_line
-from .linearize import STATIC_ADVICE
+from .frequency import frequency_response
+from .linearize import STATIC_ADVICE, linearize
 from .scripts import build_model, builder_parameters, load_model, script_line
+from .sensitivity import sensitivity
 from .sweep import default_executor, sweep
 
 #: the exit codes, also in ``exumodal --help``
@@ -511,6 +517,138 @@ def _sweep(arguments, out):
     return 0
 
 
+def _frequencies(arguments):
+    """``--freq START:STOP:COUNT`` [Hz]: COUNT frequencies evenly spaced, or in equal ratios with ``--log``."""
+    match = _RANGE.fullmatch(arguments.freq)
+    if match is None or not (_is_number(match[1]) and _is_number(match[2])) or not match[3].isdigit() or int(match[3]) < 1:
+        raise InputTypeError(f"--freq must be START:STOP:COUNT [Hz] with numbers START, STOP and a whole COUNT >= 1, e.g. 0.1:100:500, got {arguments.freq!r}")
+    start, stop, count = float(match[1]), float(match[2]), int(match[3])
+    if not arguments.log:
+        return np.linspace(start, stop, count)
+    if not (start > 0 and stop > 0):
+        raise ParameterError(f"--freq {arguments.freq} with --log: a logarithmic grid needs START > 0 and STOP > 0 [Hz]")
+    return np.geomspace(start, stop, count)
+
+
+def _complex_json(values):
+    """A complex array as nested lists with [re, im] innermost (null where not finite)."""
+    pairs = np.stack([values.real, values.imag], axis=-1)
+    return np.where(np.isfinite(pairs), pairs, None).tolist()
+
+
+def frf_json(response, rrd):
+    """The JSON document of ``exumodal frf --json``.
+
+    Parameters
+    ----------
+    response : FrequencyResponse
+        The frequency response.
+    rrd : str or None
+        The Rerun file written.
+
+    Returns
+    -------
+    dict
+        ``frequencies_hz``, ``outputs``, ``inputs``, ``quantity``, ``values``
+        (per frequency, per output, per input: [re, im]), ``magnitude``,
+        ``phase_deg`` (in (-180, 180]), ``peaks`` (``frequency_hz``,
+        ``magnitude``, ``output``, ``input``, ``mode`` (null for a sparse
+        system), the nearest mode's ``eigenvalue`` [re, im] [1/s],
+        ``natural_frequency_hz`` and ``damping_ratio``) and ``rrd``.
+    """
+    peaks = [
+        dict(frequency_hz=peak.frequency_hz, magnitude=peak.magnitude, output=peak.output, input=peak.input, mode=peak.mode,
+             eigenvalue=[peak.eigenvalue.real, peak.eigenvalue.imag], natural_frequency_hz=peak.natural_frequency_hz, damping_ratio=peak.damping_ratio)
+        for peak in response.peaks
+    ]
+    return dict(
+        frequencies_hz=response.frequencies_hz.tolist(),
+        outputs=list(response.outputs),
+        inputs=list(response.inputs),
+        quantity=response.quantity,
+        values=_complex_json(response.values),
+        magnitude=response.magnitude.tolist(),
+        phase_deg=response.phase_deg.tolist(),
+        peaks=peaks,
+        rrd=rrd,
+    )
+
+
+def sensitivity_json(loop, rrd):
+    """The JSON document of ``exumodal sensitivity --json``.
+
+    Parameters
+    ----------
+    loop : LoopSensitivity
+        The loop's sensitivity.
+    rrd : str or None
+        The Rerun file written.
+
+    Returns
+    -------
+    dict
+        ``controller``, ``frequencies_hz``, ``S``, ``T``, ``L`` (per
+        frequency a forces x forces matrix of [re, im]; null where not
+        finite: L where the plant is infinite), ``max_abs``,
+        ``max_frequency_hz``, ``peak_at_grid_edge``, ``stability_margin``,
+        ``gain_margin``, ``phase_margin_deg`` (null where infinite: no
+        crossing on the frequencies, or several forces),
+        ``phase_crossover_hz``, ``gain_crossover_hz`` (null where none),
+        ``zone`` (ISO 14839-3), ``closed_loop_stable`` (null for a sparse
+        system) and ``rrd``.
+    """
+    numbers = ("max_abs", "max_frequency_hz", "stability_margin", "gain_margin", "phase_margin_deg", "phase_crossover_hz", "gain_crossover_hz")
+    return dict(
+        controller=loop.controller,
+        frequencies_hz=loop.frequencies_hz.tolist(),
+        S=_complex_json(loop.S),
+        T=_complex_json(loop.T),
+        L=_complex_json(loop.L),
+        **{name: _json_number(getattr(loop, name)) for name in numbers},
+        peak_at_grid_edge=loop.peak_at_grid_edge,
+        zone=loop.zone,
+        closed_loop_stable=loop.closed_loop_stable,
+        rrd=rrd,
+    )
+
+
+def _frequency_command(arguments, out, analyse, log, document, text):
+    """frf and sensitivity: the grid, the model, ``analyse(mbs, hz)``, its Rerun file, then JSON or text."""
+    hz = _frequencies(arguments)
+    if arguments.rrd is not None:
+        _check_rrd_target(arguments.rrd, arguments.force)
+    _, mbs = _build_script(arguments)
+    result = analyse(mbs, hz)
+    rrd = None
+    if arguments.rrd is not None:
+        log(result, arguments.rrd, overwrite=arguments.force)
+        rrd = None if rerun_logging.disabled() else str(arguments.rrd)
+    if arguments.json:
+        _print_json(out, document(result, rrd))
+    else:
+        print(text(result), file=out)
+        if rrd is not None:
+            print(f"written to {rrd} (replay: rerun {rrd})", file=out)
+    return 0
+
+
+def _frf(arguments, out):
+    def analyse(mbs, hz):
+        controllers = {controller.name: controller for controller in controllers_of(mbs)}
+        lin = linearize(mbs, at=arguments.at, include_controllers=not arguments.classical, rotation_frame=arguments.rotation_frame)
+        inputs = [controllers.get(name, name) for name in arguments.input]  # a controller's name: its reference
+        return frequency_response(lin, inputs, arguments.output, hz, quantity=arguments.quantity, progress=False if arguments.quiet else None)
+
+    return _frequency_command(arguments, out, analyse, log_frequency_response, frf_json, lambda response: response.table())
+
+
+def _sensitivity(arguments, out):
+    def analyse(mbs, hz):
+        return sensitivity(mbs, arguments.controller, hz, at=arguments.at, progress=False if arguments.quiet else None)
+
+    return _frequency_command(arguments, out, analyse, log_sensitivity, sensitivity_json, lambda loop: loop.summary())
+
+
 def _parser():
     codes = "\n".join(f"  {code}  {meaning}" for code, meaning in EXIT_CODES.items())
     parser = _Parser(
@@ -530,7 +668,7 @@ def _parser():
     table1.add_argument("--rrd", default="table1.rrd", metavar="PATH", help="Rerun file of the six transients (default: table1.rrd)")
     table1.set_defaults(run=_table1)
 
-    def script_command(name, help, parents, at, param_help="a builder parameter (repeatable), e.g. kp=40, sensor=tip, gain=nan"):
+    def script_command(name, help, parents, at, param_help="a builder parameter (repeatable), e.g. kp=40, sensor=tip, gain=nan", rotation_frame=True):
         command = commands.add_parser(name, help=help, parents=[common, *parents])
         command.add_argument("script", help="a Python file defining build(mbs, **parameters)")
         command.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help=param_help)
@@ -541,11 +679,12 @@ def _parser():
             help="operating point of the linearization: the initial state, the static equilibrium, or the steady state "
             "with the spinning bodies' spin held (default " + ("steady where a body spins, else static" if at is None else at) + ")",
         )
-        command.add_argument(
-            "--rotation-frame",
-            choices=["spatial", "body"],
-            help="the frame of a 3-D rigid body's increments (default: spatial for a body spinning about an axis of symmetry, else body)",
-        )
+        if rotation_frame:
+            command.add_argument(
+                "--rotation-frame",
+                choices=["spatial", "body"],
+                help="the frame of a 3-D rigid body's increments (default: spatial for a body spinning about an axis of symmetry, else body)",
+            )
         return command
 
     modes = script_command("modes", "print the modal table of a model script", [rrd_safety], at="initial")
@@ -586,6 +725,28 @@ def _parser():
     sweeping.add_argument("--rrd", metavar="PATH", help="write the root locus, Campbell diagram or stability map to this Rerun file")
     sweeping.add_argument("--quiet", action="store_true", help="no progress bar")
     sweeping.set_defaults(run=_sweep)
+
+    grid = _Parser(add_help=False)
+    grid.add_argument("--freq", required=True, metavar="START:STOP:COUNT", help="the frequencies [Hz]: COUNT from START to STOP, e.g. 0.1:100:500")
+    grid.add_argument("--log", action="store_true", help="space the frequencies in equal ratios (START > 0), not evenly")
+    grid.add_argument("--quiet", action="store_true", help="no progress bar")
+    response = script_command("frf", "print the closed-loop frequency response of a model script and its resonance peaks", [grid, rrd_safety], at="initial")
+    response.add_argument(
+        "--input", action="append", required=True, metavar="NAME",
+        help="where a unit harmonic force enters: a coordinate label, e.g. node1/q0, or a controller's name (its reference) (repeatable)",
+    )
+    response.add_argument("--output", action="append", required=True, metavar="COORDINATE", help="a coordinate read, e.g. node1/q0 (repeatable)")
+    response.add_argument("--quantity", choices=["displacement", "velocity", "acceleration"], default="displacement", help="what the outputs read (default displacement)")
+    response.add_argument("--classical", action="store_true", help="mechanics only: leave the controllers out")
+    response.add_argument("--rrd", metavar="PATH", help="write the Bode views and the peaks to this Rerun file")
+    response.set_defaults(run=_frf)
+
+    loop = script_command(
+        "sensitivity", "print a controller's loop sensitivity: its peak, ISO 14839-3 zone and margins", [grid, rrd_safety], at="initial", rotation_frame=False,
+    )
+    loop.add_argument("--controller", required=True, metavar="NAME", help="the controller whose loop is broken at its output (its name)")
+    loop.add_argument("--rrd", metavar="PATH", help="write |S|, |T|, the Nyquist plot and the margins to this Rerun file")
+    loop.set_defaults(run=_sensitivity)
     return parser
 
 

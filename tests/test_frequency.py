@@ -6,7 +6,8 @@ References, independent of exumodal:
   (M + m) x'' + m L th'' = F, m L x'' + m L^2 th'' + m g L th = 0, so X / F = -(g - L w^2) / (w^2 ((M + m) g - M L w^2))
   and the bob's X_b = X g / (g - L w^2);
 - python-control's frequency_response of the same linearization's state space (to_statespace): the non-collocated
-  two-mass loop of examples/two_mass_noncollocated.py, whose controller has a state of its own;
+  two-mass loop of examples/two_mass_noncollocated.py, whose controller has a state of its own, and the radar
+  slewing (a torque on its azimuth axis to its azimuth and elevation angles);
 - a 40-digit solve (mpmath) of the same P(i w) x = b: the tip-sensed flexible arm, whose beam makes P(i w) as
   ill-conditioned as 1e10 (cond), so that no double-precision route, python-control's included (1.1e-7 off at
   0.5 Hz), is within 1e-10 of the exact response.
@@ -104,6 +105,34 @@ def test_the_non_collocated_loop_equals_python_control():
     response = exumodal.frequency_response(lin, masses, masses, HZ)
     expected = control.frequency_response(lin.to_statespace(inputs=masses, outputs=masses), 2 * np.pi * HZ).complex
     assert_allclose(response.values, np.moveaxis(expected, -1, 0), rtol=1e-10)
+
+
+def test_the_tracking_radar_equals_python_control():
+    """The radar slewing (azimuth 0.3 rad/s, elevation 0.1 rad/s; the frozen linearization of that state, not an
+    equilibrium): a disturbance torque on its azimuth axis moves the azimuth and, through the Coriolis coupling of the
+    motion, the elevation; both equal python-control's response of to_statespace (1e-10). At rest the elevation is
+    decoupled (zero to round-off): the coupling is the motion's."""
+    control = pytest.importorskip("control")
+    from exumodal.models import radar
+
+    def linearized(**rates):
+        mbs = exu.SystemContainer().AddSystem()
+        handles = radar.build(mbs, azimuth_reference=0.3, elevation_reference=0.7, **rates)
+        if not rates:
+            return handles, exumodal.linearize(mbs, at="static")
+        with pytest.warns(exumodal.NonEquilibriumWarning, match="not an equilibrium"):
+            return handles, exumodal.linearize(mbs)
+
+    hz = np.geomspace(0.05, 30.0, 300)
+    handles, lin = linearized(azimuth_rate=0.3, elevation_rate=0.1)
+    azimuth, elevation = str(handles.label("azimuth")), str(handles.label("elevation"))
+    response = exumodal.frequency_response(lin, [azimuth], [azimuth, elevation], hz)
+    expected = control.frequency_response(lin.to_statespace(inputs=[azimuth], outputs=[azimuth, elevation]), 2 * np.pi * hz).complex
+    assert_allclose(response.values, np.moveaxis(expected, -1, 0), rtol=1e-10)
+    assert np.abs(response.values[:, 1, 0]).max() > 1e-2 * np.abs(response.values[:, 0, 0]).max()
+    _, at_rest = linearized()
+    still = exumodal.frequency_response(at_rest, [azimuth], [azimuth, elevation], hz)
+    assert np.abs(still.values[:, 1, 0]).max() < 1e-10 * np.abs(still.values[:, 0, 0]).max()
 
 
 def test_sparse_and_dense_agree():

@@ -46,7 +46,7 @@ def test_fedem_range_is_computed_from_table1():
     assert f"FEDEM periods are {written[0]} to {written[1]} off the closed form" in " ".join(README.split())
 
 
-@pytest.mark.parametrize("command", ["table1", "modes", "verify"])
+@pytest.mark.parametrize("command", ["table1", "modes", "verify", "frf", "sensitivity"])
 def test_command_line_section_names_every_option(capsys, command):
     with pytest.raises(SystemExit):
         main([command, "--help"])

@@ -1,8 +1,8 @@
 """The default blueprints in the real Rerun viewer (a virtual display, Mesa's software Vulkan driver): the 3-D views show the model.
 
-Renders examples/screenshots/make_screenshots.py's two files, the radar's satellite pass and an
-animated bending mode of the flexible arm, and compares the pixels of the 3-D view with its
-background: where the model is, they differ. Needs xvfb-run (``.ci/run`` installs it).
+Renders examples/screenshots/make_screenshots.py's files, the radar's satellite pass, an animated
+bending mode of the flexible arm and the two-mass loop's sensitivity, and compares the pixels of
+each view with its background: where the model or a curve is, they differ. Needs xvfb-run (``.ci/run`` installs it).
 """
 
 import importlib.util
@@ -69,3 +69,17 @@ def test_mode_animation_in_the_viewer(screenshots, tmp_path):
     red, blue = view[..., 0], view[..., 2]
     assert np.sum((blue > 150) & (blue - red > 60)) > 500  # the animated beam, drawn in blue
     assert np.sum((np.abs(red - blue) < 12) & (red > 90) & (red < 200)) > 500  # the grey ghost
+
+
+def test_sensitivity_view_in_the_viewer(screenshots, tmp_path):
+    """The |S| and |T| plot (top left) spans its frequencies: the red |S| and the blue |T| curves rise and fall over
+    much of the plot's height (seen 77 % and 93 % of its rows), not the flat pieces of a view zoomed to its cursor
+    (the viewer's default before the x axis was set to the whole grid)."""
+    image = pixels(screenshots.screenshot(screenshots.two_mass_sensitivity(tmp_path / "loop.rrd"), tmp_path / "loop.png"))
+    height, width, _ = image.shape
+    view = image[int(0.07 * height) : int(0.47 * height), int(0.02 * width) : int(0.58 * width)]
+    red, green, blue = view[..., 0], view[..., 1], view[..., 2]
+    s_curve = (red > 150) & (red - blue > 80) & (red - green > 80)
+    t_curve = (blue > 150) & (blue - red > 60)
+    assert np.mean(s_curve.any(axis=1)) > 0.3 and np.mean(t_curve.any(axis=1)) > 0.3
+    assert np.mean(s_curve.any(axis=0)) > 0.9  # |S| across the whole width

@@ -1,8 +1,8 @@
-"""The README's screenshots: the radar's satellite pass, a mode shape of the flexible arm and the sweep of its
-tip-sensed loop, as the Rerun viewer shows them.
+"""The README's screenshots: the radar's satellite pass, a mode shape of the flexible arm, the sweep of its
+tip-sensed loop and the two-mass loop's sensitivity, as the Rerun viewer shows them.
 
 Run from the clone: ``python examples/screenshots/make_screenshots.py`` writes ``radar_pass.rrd``,
-``flexible_arm_modes.rrd``, ``flexible_arm_sweep.rrd`` and their PNGs beside this script. The viewer renders on a virtual
+``flexible_arm_modes.rrd``, ``flexible_arm_sweep.rrd``, ``two_mass_sensitivity.rrd`` and their PNGs beside this script. The viewer renders on a virtual
 display with Mesa's software Vulkan driver: it needs ``xvfb-run`` (Debian packages xvfb, xauth,
 mesa-vulkan-drivers; ``.ci/run`` installs them).
 """
@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import exudyn as exu
+import numpy as np
 
 import exumodal
 from exumodal.models import flexible_arm
@@ -63,9 +64,19 @@ def arm_sweep(rrd):
     return Path(rrd)
 
 
+def two_mass_sensitivity(rrd):
+    """examples/two_mass_noncollocated.py's loop, about its static equilibrium: |S|, |T|, Nyquist and its margins."""
+    mbs = exu.SystemContainer().AddSystem()
+    model = example("two_mass_noncollocated").build(mbs)
+    loop = exumodal.sensitivity(mbs, model["controller"], np.linspace(0.05, 4.0, 400), at="static")
+    exumodal.rerun.log_sensitivity(loop, rrd, entity="two_mass")
+    return Path(rrd)
+
+
 def main(folder=HERE):
     folder = Path(folder)
-    for name, make in (("radar_pass", radar_pass), ("flexible_arm_modes", arm_modes), ("flexible_arm_sweep", arm_sweep)):
+    makers = (("radar_pass", radar_pass), ("flexible_arm_modes", arm_modes), ("flexible_arm_sweep", arm_sweep), ("two_mass_sensitivity", two_mass_sensitivity))
+    for name, make in makers:
         print(screenshot(make(folder / f"{name}.rrd"), folder / f"{name}.png"))
 
 

@@ -49,6 +49,12 @@ def _unwrapped_degrees(values):
     return np.where(finite, np.degrees(phase), np.nan)
 
 
+def _whole_axis(positions):
+    """A time series' x axis over all the frequencies (the viewer's default is a window about its time cursor)."""
+    first, last = int(np.min(positions)), int(np.max(positions))
+    return rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seq=first), end=rrb.TimeRangeBoundary.absolute(seq=last)))
+
+
 def _series(stream, path, names, index, values, colors, points=False):
     """Named, coloured series (one column each) of ``values`` (rows: the index's positions), as lines or markers."""
     names, colors = list(names), [tuple(color) for color in colors]
@@ -89,10 +95,11 @@ def log_frequency_response_views(stream, response, entity):
                     [colors[number]], points=True)
     stream.log(f"{entity}/peaks", rr.TextDocument(_peak_text(response), media_type=rr.MediaType.MARKDOWN), static=True)
     unit = {"displacement": "", "velocity": " (velocity)", "acceleration": " (acceleration)"}[response.quantity]
+    axis = _whole_axis(positions)
     layout = rrb.Horizontal(
         rrb.Vertical(
-            rrb.TimeSeriesView(origin=f"/{entity}/magnitude_db", name=f"{entity}: magnitude{unit} per force [dB] along {timeline}"),
-            rrb.TimeSeriesView(origin=f"/{entity}/phase_deg", name=f"{entity}: phase [deg] (unwrapped) along {timeline}"),
+            rrb.TimeSeriesView(origin=f"/{entity}/magnitude_db", name=f"{entity}: magnitude{unit} per unit input [dB] along {timeline}", axis_x=axis),
+            rrb.TimeSeriesView(origin=f"/{entity}/phase_deg", name=f"{entity}: phase [deg] (unwrapped) along {timeline}", axis_x=axis),
         ),
         rrb.TextDocumentView(origin=f"/{entity}/peaks", name=f"{entity}: peaks and their modes"),
         column_shares=[5, 3],
@@ -133,10 +140,11 @@ def log_sensitivity_views(stream, loop, entity):
     _series(stream, f"{entity}/gain_db/peak", [f"max|S| {_decibels(loop.max_abs):.2f} dB at {loop.max_frequency_hz:.4g} Hz, zone {loop.zone}"],
             rr.TimeColumn(timeline, sequence=[int(round(loop.max_frequency_hz * scale))]), [_decibels(loop.max_abs)], [PALETTE[3]], points=True)
     stream.log(f"{entity}/margins", rr.TextDocument(_margin_text(loop), media_type=rr.MediaType.MARKDOWN), static=True)
-    plots = [rrb.TimeSeriesView(origin=f"/{entity}/gain_db", name=f"{entity}: |S| and |T| [dB] along {timeline}")]
+    axis = _whole_axis(positions)
+    plots = [rrb.TimeSeriesView(origin=f"/{entity}/gain_db", name=f"{entity}: |S| and |T| [dB] along {timeline}", axis_x=axis)]
     if not several:
         _series(stream, f"{entity}/phase_deg", ["arg L"], index, _unwrapped_degrees(loop.L[:, 0, 0]), [PALETTE[0]])
-        plots.append(rrb.TimeSeriesView(origin=f"/{entity}/phase_deg", name=f"{entity}: phase of L [deg] (unwrapped)"))
+        plots.append(rrb.TimeSeriesView(origin=f"/{entity}/phase_deg", name=f"{entity}: phase of L [deg] (unwrapped)", axis_x=axis))
         bounds = _nyquist(stream, f"{entity}/nyquist", loop)
         side = [rrb.Spatial2DView(origin=f"/{entity}/nyquist", name=f"{entity}: Nyquist, L(i w) (Re, Im), -1 and the circle 1 / max|S| about it",
                                   visual_bounds=bounds)]
