@@ -637,7 +637,8 @@ def _frf(arguments, out):
         controllers = {controller.name: controller for controller in controllers_of(mbs)}
         lin = linearize(mbs, at=arguments.at, include_controllers=not arguments.classical, rotation_frame=arguments.rotation_frame)
         inputs = [controllers.get(name, name) for name in arguments.input]  # a controller's name: its reference
-        return frequency_response(lin, inputs, arguments.output, hz, quantity=arguments.quantity, progress=False if arguments.quiet else None)
+        return frequency_response(lin, inputs, arguments.output, hz, quantity=arguments.quantity, peak_modes=not arguments.no_peak_modes,
+                                  progress=False if arguments.quiet else None)
 
     return _frequency_command(arguments, out, analyse, log_frequency_response, frf_json, lambda response: response.table())
 
@@ -738,6 +739,7 @@ def _parser():
     response.add_argument("--output", action="append", required=True, metavar="COORDINATE", help="a coordinate read, e.g. node1/q0 (repeatable)")
     response.add_argument("--quantity", choices=["displacement", "velocity", "acceleration"], default="displacement", help="what the outputs read (default displacement)")
     response.add_argument("--classical", action="store_true", help="mechanics only: leave the controllers out")
+    response.add_argument("--no-peak-modes", action="store_true", help="the peaks without their nearest modes (on a sparse model each peak frequency costs an Arnoldi run)")
     response.add_argument("--rrd", metavar="PATH", help="write the Bode views and the peaks to this Rerun file")
     response.set_defaults(run=_frf)
 

@@ -12,6 +12,7 @@ Dense systems are solved by LAPACK, sparse ones by one SuperLU
 factorization per frequency.
 """
 
+import functools
 from dataclasses import dataclass
 
 import exudyn as exu
@@ -45,9 +46,9 @@ class ResonancePeak:
     mode : int or None
         The number of the mode whose eigenvalue is nearest 2 pi i f (1 = the
         lowest, as in the system's modal table); None for a sparse system,
-        whose modes are not all solved.
+        whose modes are not all solved, or without ``peak_modes``.
     eigenvalue : complex
-        That mode's lambda [1/s].
+        That mode's lambda [1/s]; nan without ``peak_modes``.
     """
 
     frequency_hz: float
@@ -56,6 +57,11 @@ class ResonancePeak:
     input: str
     mode: int | None
     eigenvalue: complex
+
+    @property
+    def mode_label(self):
+        """The mode as a table shows it: its number, ``"nearest"`` (a sparse system's) or ``"-"`` (none looked up)."""
+        return str(self.mode) if self.mode is not None else "-" if np.isnan(self.eigenvalue) else "nearest"
 
     @property
     def natural_frequency_hz(self):
@@ -122,9 +128,8 @@ class FrequencyResponse:
                 pair = f"{output} <- {input_}"
                 peaks = [peak for peak in self.peaks if (peak.output, peak.input) == (output, input_)]
                 for peak in peaks:
-                    mode = "nearest" if peak.mode is None else peak.mode
                     rows.append(f"{pair:<28}  {peak.frequency_hz:>10.6g}  {peak.magnitude:>11.5g}  {20 * np.log10(peak.magnitude):>8.2f}  "
-                                f"{mode:>7}  {peak.natural_frequency_hz:>10.6g}  {peak.damping_ratio:>8.4g}")
+                                f"{peak.mode_label:>7}  {peak.natural_frequency_hz:>10.6g}  {peak.damping_ratio:>8.4g}")
                 if not peaks:
                     largest = int(np.argmax(self.magnitude[:, j, k]))
                     rows.append(f"{pair:<28}  no peak inside the frequencies; the largest |value| {self.magnitude[largest, j, k]:.5g} "
@@ -197,29 +202,41 @@ def harmonic_solver(lin, owner):
     return solve
 
 
-def _peaks(lin, frequencies, values, outputs, inputs):
+def _nearest_mode(lin):
+    """A function of f [Hz] giving (number, eigenvalue) of the mode whose eigenvalue is nearest 2 pi i f."""
+    if lin.is_sparse:  # its modes are not all solved: one shift-invert run per distinct peak frequency, no number
+
+        @functools.cache
+        def nearest(f):
+            return None, complex(solve_modes(lin, 1, sigma=2j * np.pi * f, which="nearest").eigenvalues[0])
+
+        return nearest
+    eigenvalues = solve_modes(lin).eigenvalues
+
+    def nearest(f):
+        number = int(np.argmin(np.abs(eigenvalues - 2j * np.pi * f))) + 1
+        return number, complex(eigenvalues[number - 1])
+
+    return nearest
+
+
+def _peaks(lin, frequencies, values, outputs, inputs, peak_modes):
     """Interior local maxima of each |value| over the frequencies, each with the mode whose eigenvalue is nearest
-    2 pi i f."""
+    2 pi i f (none without ``peak_modes``)."""
     magnitude = np.abs(values)
     found = []
     for j, output in enumerate(outputs):
         for k, input_ in enumerate(inputs):
             m = magnitude[:, j, k]
-            found += [(frequencies[i], m[i], output, input_) for i in np.flatnonzero((m[1:-1] > m[:-2]) & (m[1:-1] > m[2:])) + 1]
-    modes = None if lin.is_sparse or not found else solve_modes(lin)
-    peaks = []
-    for f, m, output, input_ in found:
-        if modes is None:  # a sparse system's modes are not all solved: the one nearest the peak
-            nearest = solve_modes(lin, 1, sigma=2j * np.pi * f, which="nearest")
-            number, eigenvalue = None, complex(nearest.eigenvalues[0])
-        else:
-            number = int(np.argmin(np.abs(modes.eigenvalues - 2j * np.pi * f))) + 1
-            eigenvalue = complex(modes.eigenvalues[number - 1])
-        peaks.append(ResonancePeak(float(f), float(m), output, input_, number, eigenvalue))
+            found += [(float(frequencies[i]), float(m[i]), output, input_) for i in np.flatnonzero((m[1:-1] > m[:-2]) & (m[1:-1] > m[2:])) + 1]
+    nearest = _nearest_mode(lin) if peak_modes and found else lambda f: (None, complex(np.nan, np.nan))
+    peaks = [ResonancePeak(f, m, output, input_, *nearest(f)) for f, m, output, input_ in found]
     return tuple(sorted(peaks, key=lambda peak: peak.frequency_hz))
 
 
-def frequency_response(system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement", progress=None):
+def frequency_response(
+    system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement", peak_modes=True, progress=None
+):
     """The exact frequency response of a linearized system (the closed loop, with its controllers' states).
 
     Parameters
@@ -245,6 +262,12 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
     quantity : str, optional
         ``"displacement"`` (default), ``"velocity"`` or ``"acceleration"`` of
         the outputs.
+    peak_modes : bool, optional
+        Name each resonance peak's nearest mode (default True): all modes of
+        a dense system, one shift-invert Arnoldi run per distinct peak
+        frequency of a sparse one, which can cost more than the response
+        itself; False: the peaks alone (their ``mode`` None, ``eigenvalue``
+        nan).
     progress : bool or None, optional
         A progress bar on stderr: None (default) on a terminal once the run
         takes 2 s, True always, False never.
@@ -266,6 +289,8 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
     checked_progress(owner, progress)
     if quantity not in QUANTITIES:
         raise ParameterError(f"{owner}: quantity must be one of {', '.join(map(repr, QUANTITIES))}, got {quantity!r}")
+    if not isinstance(peak_modes, bool):
+        raise InputTypeError(f"{owner}: peak_modes must be True or False, got {peak_modes!r}")
     if isinstance(system, exu.MainSystem):
         lin = linearize(system, at=at, include_controllers=include_controllers)
     elif isinstance(system, LinearizedSystem):
@@ -286,5 +311,5 @@ def frequency_response(system, inputs, outputs, frequencies, *, at="initial", in
         outputs=output_names,
         inputs=input_names,
         quantity=quantity,
-        peaks=_peaks(lin, hz, values, output_names, input_names),
+        peaks=_peaks(lin, hz, values, output_names, input_names, peak_modes),
     )

@@ -147,6 +147,10 @@ def test_sparse_and_dense_agree():
     assert [p.frequency_hz for p in sparse.peaks] == [p.frequency_hz for p in dense.peaks] != []
     assert_allclose([p.eigenvalue for p in sparse.peaks], [p.eigenvalue for p in dense.peaks], rtol=1e-9)
     assert [p.mode for p in sparse.peaks] == [None] and [p.mode for p in dense.peaks] != [None]
+    assert sparse.peaks[0].mode_label == "nearest" and dense.peaks[0].mode_label == str(dense.peaks[0].mode)
+    alone = exumodal.frequency_response(lin.to_sparse(), [f"node{cart}/q0"], [f"node{bob}/q0"], grid, peak_modes=False)
+    assert [(p.frequency_hz, p.magnitude) for p in alone.peaks] == [(p.frequency_hz, p.magnitude) for p in sparse.peaks]
+    assert alone.peaks[0].mode is None and np.isnan(alone.peaks[0].eigenvalue) and alone.peaks[0].mode_label == "-"
 
 
 @pytest.mark.parametrize(

@@ -70,8 +70,7 @@ def _pairs(response):
 def _peak_text(response):
     lines = [f"### {response.quantity} per unit input: the resonance peaks", "", "| output <- input | f [Hz] | magnitude | mode | f_n [Hz] | zeta |", "|---|---|---|---|---|---|"]
     for peak in response.peaks:
-        mode = "nearest" if peak.mode is None else peak.mode
-        lines.append(f"| {peak.output} <- {peak.input} | {peak.frequency_hz:.5g} | {peak.magnitude:.4g} | {mode} | {peak.natural_frequency_hz:.5g} | {peak.damping_ratio:.3g} |")
+        lines.append(f"| {peak.output} <- {peak.input} | {peak.frequency_hz:.5g} | {peak.magnitude:.4g} | {peak.mode_label} | {peak.natural_frequency_hz:.5g} | {peak.damping_ratio:.3g} |")
     if not response.peaks:
         lines.append("| (no peak inside the frequencies) | | | | | |")
     return "\n".join(lines)
@@ -89,7 +88,7 @@ def log_frequency_response_views(stream, response, entity):
     for number, (j, k, name) in enumerate(pairs):  # a pair's peaks in its colour, named with their modes
         peaks = [peak for peak in response.peaks if (peak.output, peak.input) == (response.outputs[j], response.inputs[k])]
         if peaks:
-            modes = ", ".join(f"{peak.frequency_hz:.4g} Hz: " + (f"mode {peak.mode}" if peak.mode is not None else "nearest mode") for peak in peaks)
+            modes = ", ".join(f"{peak.frequency_hz:.4g} Hz" + {"-": "", "nearest": ": nearest mode"}.get(peak.mode_label, f": mode {peak.mode}") for peak in peaks)
             at = rr.TimeColumn(timeline, sequence=[int(round(peak.frequency_hz * scale)) for peak in peaks])
             _series(stream, f"{entity}/magnitude_db/peaks/{number}", [f"peaks of {name} ({modes})"], at, _decibels([peak.magnitude for peak in peaks]),
                     [colors[number]], points=True)
