@@ -12,6 +12,7 @@ Dense systems are solved by LAPACK, sparse ones by one SuperLU
 factorization per frequency.
 """
 
+import concurrent.futures
 import functools
 from dataclasses import dataclass
 
@@ -25,10 +26,12 @@ from .controllers import LinearController
 from .eigen import solve_modes
 from .errors import InputTypeError, ModelError, ParameterError
 from .linearize import LinearizedSystem, linearize
-from .progress import checked_progress, tracked
+from .progress import checked_progress, progress_bar, tracked
 
 #: what an output reads, and the power of i w it multiplies the displacement by
 QUANTITIES = {"displacement": 0, "velocity": 1, "acceleration": 2}
+#: the blocks of frequencies an executor gets (a few per worker, so that the workers stay busy to the end)
+_BLOCKS = 16
 
 
 @dataclass(frozen=True)
@@ -234,8 +237,32 @@ def _peaks(lin, frequencies, values, outputs, inputs, peak_modes):
     return tuple(sorted(peaks, key=lambda peak: peak.frequency_hz))
 
 
+def _responses(lin, B, B_rate, C, omegas, power, track=iter):
+    """(len(omegas) x outputs x inputs): C^T x of P(i w) x = B + i w B_rate at each omega, times (i w)^power;
+    ``track(omegas)`` iterates over them (a progress bar)."""
+    solve = harmonic_solver(lin, "frequency_response")
+    values = np.empty((len(omegas), C.shape[1], B.shape[1]), dtype=complex)
+    for i, omega in enumerate(track(omegas)):
+        forces = B if B_rate is None else B + 1j * omega * B_rate
+        values[i] = (1j * omega) ** power * (C.T @ solve(omega, forces))
+    return values
+
+
+def _in_parallel(executor, lin, B, B_rate, C, omegas, power, bar):
+    """_responses in blocks of frequencies on the executor's workers, in order; the bar counts finished frequencies."""
+    blocks = np.array_split(omegas, min(len(omegas), _BLOCKS))
+    futures = {executor.submit(_responses, lin, B, B_rate, C, block, power): i for i, block in enumerate(blocks)}
+    values = [None] * len(blocks)
+    for future in concurrent.futures.as_completed(futures):
+        values[futures[future]] = future.result()  # a singular P(i w) raises its ModelError here
+        if bar is not None:
+            bar.update(len(blocks[futures[future]]))
+    return np.concatenate(values)
+
+
 def frequency_response(
-    system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement", peak_modes=True, progress=None
+    system, inputs, outputs, frequencies, *, at="initial", include_controllers=True, quantity="displacement", peak_modes=True,
+    executor=None, progress=None
 ):
     """The exact frequency response of a linearized system (the closed loop, with its controllers' states).
 
@@ -268,6 +295,11 @@ def frequency_response(
         frequency of a sparse one, which can cost more than the response
         itself; False: the peaks alone (their ``mode`` None, ``eigenvalue``
         nan).
+    executor : concurrent.futures.Executor, optional
+        Where the frequencies are solved: default None, here; an executor
+        (a ``ProcessPoolExecutor``, :func:`exumodal.default_executor`, a
+        Dask client's ``get_executor()``) gets them in blocks, the
+        linearization pickled with each, and is left running.
     progress : bool or None, optional
         A progress bar on stderr: None (default) on a terminal once the run
         takes 2 s, True always, False never.
@@ -291,6 +323,8 @@ def frequency_response(
         raise ParameterError(f"{owner}: quantity must be one of {', '.join(map(repr, QUANTITIES))}, got {quantity!r}")
     if not isinstance(peak_modes, bool):
         raise InputTypeError(f"{owner}: peak_modes must be True or False, got {peak_modes!r}")
+    if executor is not None and not isinstance(executor, concurrent.futures.Executor):
+        raise InputTypeError(f"{owner}: executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}")
     if isinstance(system, exu.MainSystem):
         lin = linearize(system, at=at, include_controllers=include_controllers)
     elif isinstance(system, LinearizedSystem):
@@ -300,11 +334,15 @@ def frequency_response(
     B, B_rate, input_names = _signals(lin, owner, "input", inputs)
     C, _, output_names = _signals(lin, owner, "output", outputs)
     hz = checked_frequencies(owner, frequencies)
-    solve = harmonic_solver(lin, owner)
-    values = np.empty((len(hz), C.shape[1], B.shape[1]), dtype=complex)
-    for i, omega in enumerate(tracked(owner, progress, 2 * np.pi * hz, "frequency")):
-        forces = B if B_rate is None else B + 1j * omega * B_rate
-        values[i] = (1j * omega) ** QUANTITIES[quantity] * (C.T @ solve(omega, forces))
+    if executor is None:
+        values = _responses(lin, B, B_rate, C, 2 * np.pi * hz, QUANTITIES[quantity], lambda omegas: tracked(owner, progress, omegas, "frequency"))
+    else:
+        bar = progress_bar(owner, progress, len(hz), "frequency")
+        try:
+            values = _in_parallel(executor, lin, B, B_rate, C, 2 * np.pi * hz, QUANTITIES[quantity], bar)
+        finally:
+            if bar is not None:
+                bar.close()
     return FrequencyResponse(
         frequencies_hz=hz,
         values=values,

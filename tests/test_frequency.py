@@ -34,6 +34,28 @@ def one_dof_system(**parameters):
     return mbs
 
 
+def test_frequencies_in_parallel_are_the_same():
+    """An executor gets the frequencies in blocks (the linearization pickled with each): worker processes give the
+    serial response (1e-14) in order; a singular P(i w) in a worker raises its ModelError here."""
+    import concurrent.futures
+    import multiprocessing
+
+    mbs = exu.SystemContainer().AddSystem()
+    exumodal.load_model(ROOT / "examples" / "two_mass_noncollocated.py").build(mbs)
+    lin = exumodal.linearize(mbs, at="static").to_sparse()
+    masses = [str(label) for label, state in zip(lin.labels, lin.controller_states) if not state]
+    serial = exumodal.frequency_response(lin, masses, masses, HZ)
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        parallel = exumodal.frequency_response(lin, masses, masses, HZ, executor=pool)
+        assert_allclose(parallel.values, serial.values, rtol=1e-14)
+        assert parallel.peaks == serial.peaks
+        free = exumodal.linearize(one_dof_system(k=0.0, c=0.0, kp=0.0, kd=0.0), include_controllers=False)  # a free mass
+        with pytest.raises(exumodal.ModelError, match="singular"):
+            exumodal.frequency_response(free, ["node0/q0"], ["node0/q0"], [1.0, 0.0, 2.0], executor=pool)
+    local = exumodal.frequency_response(lin, masses, masses, HZ, executor=exumodal.SerialExecutor())
+    assert_allclose(local.values, serial.values, rtol=1e-14)
+
+
 @pytest.mark.parametrize("quantity, power", [("displacement", 0), ("velocity", 1), ("acceleration", 2)])
 def test_the_one_dof_loop_is_the_closed_form(quantity, power):
     """Scenario VI of Table 1: the PD's stiffness and damping are in the response (1e-12), as displacement, velocity
@@ -163,8 +185,10 @@ def test_sparse_and_dense_agree():
         (dict(frequencies=[1.0, -2.0]), exumodal.ParameterError, r"frequencies must be a non-empty 1-D sequence of finite values >= 0 \[Hz\]"),
         (dict(frequencies="1:10"), exumodal.ParameterError, r"frequencies must be a non-empty 1-D sequence .* got '1:10'"),
         (dict(quantity="force"), exumodal.ParameterError, "quantity must be one of 'displacement', 'velocity', 'acceleration', got 'force'"),
+        (dict(peak_modes=1), exumodal.InputTypeError, "peak_modes must be True or False, got 1"),
+        (dict(executor=2), exumodal.InputTypeError, "executor must be a concurrent.futures.Executor or None, got int"),
     ],
-    ids=["system", "inputs-string", "unknown-output", "weight", "negative-frequency", "text-frequencies", "quantity"],
+    ids=["system", "inputs-string", "unknown-output", "weight", "negative-frequency", "text-frequencies", "quantity", "peak-modes", "executor"],
 )
 def test_bad_input_names_the_item(arguments, error, message):
     call = dict(system=one_dof_system(), inputs=["node0/q0"], outputs=["node0/q0"], frequencies=HZ, **{})
