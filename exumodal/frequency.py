@@ -31,7 +31,7 @@ from .progress import checked_progress, progress_bar, tracked
 #: what an output reads, and the power of i w it multiplies the displacement by
 QUANTITIES = {"displacement": 0, "velocity": 1, "acceleration": 2}
 #: the blocks of frequencies an executor gets (a few per worker, so that the workers stay busy to the end)
-_BLOCKS = 16
+_BLOCKS = 8
 
 
 @dataclass(frozen=True)
@@ -174,11 +174,19 @@ def _singular(owner, omega):
     return ModelError(f"{owner}: P(i w) is singular at {omega / (2 * np.pi):g} Hz (an undamped mode there, or a free body at 0 Hz)")
 
 
-def harmonic_solver(lin, owner):
-    """A function of omega solving P(i omega) X = B (bordered by the constraints) for the coordinates' rows of X."""
-    n, G = lin.size, lin.constraint_jacobian
-    if lin.is_sparse:
-        M, D, K, G = (scipy.sparse.csc_array(matrix, dtype=complex) for matrix in (lin.M, lin.D, lin.K, G))
+def harmonic_matrices(lin):
+    """(M, D, K, G): what :func:`harmonic_solver` needs of a linearization (a worker gets these, not all of it)."""
+    return lin.M, lin.D, lin.K, lin.constraint_jacobian
+
+
+def harmonic_solver(matrices, owner):
+    """A function of omega solving P(i omega) X = B (bordered by the constraints) for the coordinates' rows of X.
+
+    ``matrices``: (M, D, K, G) of a linearization (:func:`harmonic_matrices`), dense or sparse."""
+    M, D, K, G = matrices
+    n = M.shape[0]
+    if scipy.sparse.issparse(M):
+        M, D, K, G = (scipy.sparse.csc_array(matrix, dtype=complex) for matrix in (M, D, K, G))
 
         def solve(omega, B):
             P = K + 1j * omega * D - omega**2 * M
@@ -190,8 +198,6 @@ def harmonic_solver(lin, owner):
             return factors.solve(np.vstack([B, np.zeros((G.shape[0], B.shape[1]))]).astype(complex))[:n]
 
         return solve
-
-    M, D, K = lin.M, lin.D, lin.K
 
     def solve(omega, B):
         P = K + 1j * omega * D - omega**2 * M
@@ -237,10 +243,10 @@ def _peaks(lin, frequencies, values, outputs, inputs, peak_modes):
     return tuple(sorted(peaks, key=lambda peak: peak.frequency_hz))
 
 
-def _responses(lin, B, B_rate, C, omegas, power, track=iter):
+def _responses(matrices, B, B_rate, C, omegas, power, track=iter):
     """(len(omegas) x outputs x inputs): C^T x of P(i w) x = B + i w B_rate at each omega, times (i w)^power;
     ``track(omegas)`` iterates over them (a progress bar)."""
-    solve = harmonic_solver(lin, "frequency_response")
+    solve = harmonic_solver(matrices, "frequency_response")
     values = np.empty((len(omegas), C.shape[1], B.shape[1]), dtype=complex)
     for i, omega in enumerate(track(omegas)):
         forces = B if B_rate is None else B + 1j * omega * B_rate
@@ -248,10 +254,10 @@ def _responses(lin, B, B_rate, C, omegas, power, track=iter):
     return values
 
 
-def _in_parallel(executor, lin, B, B_rate, C, omegas, power, bar):
+def _in_parallel(executor, matrices, B, B_rate, C, omegas, power, bar):
     """_responses in blocks of frequencies on the executor's workers, in order; the bar counts finished frequencies."""
     blocks = np.array_split(omegas, min(len(omegas), _BLOCKS))
-    futures = {executor.submit(_responses, lin, B, B_rate, C, block, power): i for i, block in enumerate(blocks)}
+    futures = {executor.submit(_responses, matrices, B, B_rate, C, block, power): i for i, block in enumerate(blocks)}
     values = [None] * len(blocks)
     for future in concurrent.futures.as_completed(futures):
         values[futures[future]] = future.result()  # a singular P(i w) raises its ModelError here
@@ -298,8 +304,8 @@ def frequency_response(
     executor : concurrent.futures.Executor, optional
         Where the frequencies are solved: default None, here; an executor
         (a ``ProcessPoolExecutor``, :func:`exumodal.default_executor`, a
-        Dask client's ``get_executor()``) gets them in blocks, the
-        linearization pickled with each, and is left running.
+        Dask client's ``get_executor()``) gets them in blocks, M, D, K and
+        the constraint Jacobian pickled with each, and is left running.
     progress : bool or None, optional
         A progress bar on stderr: None (default) on a terminal once the run
         takes 2 s, True always, False never.
@@ -335,11 +341,11 @@ def frequency_response(
     C, _, output_names = _signals(lin, owner, "output", outputs)
     hz = checked_frequencies(owner, frequencies)
     if executor is None:
-        values = _responses(lin, B, B_rate, C, 2 * np.pi * hz, QUANTITIES[quantity], lambda omegas: tracked(owner, progress, omegas, "frequency"))
+        values = _responses(harmonic_matrices(lin), B, B_rate, C, 2 * np.pi * hz, QUANTITIES[quantity], lambda omegas: tracked(owner, progress, omegas, "frequency"))
     else:
         bar = progress_bar(owner, progress, len(hz), "frequency")
         try:
-            values = _in_parallel(executor, lin, B, B_rate, C, 2 * np.pi * hz, QUANTITIES[quantity], bar)
+            values = _in_parallel(executor, harmonic_matrices(lin), B, B_rate, C, 2 * np.pi * hz, QUANTITIES[quantity], bar)
         finally:
             if bar is not None:
                 bar.close()

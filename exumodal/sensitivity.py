@@ -23,7 +23,7 @@ import scipy.optimize
 from .controllers import LinearController, controllers_of
 from .eigen import solve_modes
 from .errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
-from .frequency import checked_frequencies, harmonic_solver
+from .frequency import checked_frequencies, harmonic_matrices, harmonic_solver
 from .linearize import linearize
 from .progress import checked_progress, tracked
 
@@ -175,7 +175,7 @@ def _loop(lin, owner, controller):
     """A function of omega giving (S, T) of the controller's loop."""
     r = controller.realization
     C_q, C_v, W = _loop_weights(lin, owner, controller)
-    solve = harmonic_solver(lin, owner)
+    solve = harmonic_solver(harmonic_matrices(lin), owner)
     identity = np.eye(W.shape[1])
 
     def at(omega):
