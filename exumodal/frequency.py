@@ -179,6 +179,17 @@ def harmonic_matrices(lin):
     return lin.M, lin.D, lin.K, lin.constraint_jacobian
 
 
+def _on_pattern(pattern, matrix):
+    """The values of ``matrix`` at the nonzeros of ``pattern`` (a superset of its own, both CSC, sorted), 0 elsewhere."""
+    def keys(a):  # column-major positions, ascending for sorted CSC
+        return np.repeat(np.arange(a.shape[1], dtype=np.int64), np.diff(a.indptr)) * a.shape[0] + a.indices
+
+    matrix.sort_indices()
+    values = np.zeros(pattern.nnz, dtype=complex)
+    values[np.searchsorted(keys(pattern), keys(matrix))] = matrix.data
+    return values
+
+
 def harmonic_solver(matrices, owner):
     """A function of omega solving P(i omega) X = B (bordered by the constraints) for the coordinates' rows of X.
 
@@ -186,16 +197,24 @@ def harmonic_solver(matrices, owner):
     M, D, K, G = matrices
     n = M.shape[0]
     if scipy.sparse.issparse(M):
-        M, D, K, G = (scipy.sparse.csc_array(matrix, dtype=complex) for matrix in (M, D, K, G))
+        # the bordered P(i w) = [[K + i w D - w^2 M, G^T], [G, 0]] on one pattern: per frequency one sum of value vectors
+        m = G.shape[0]
+        held = scipy.sparse.csc_array((m, m)) if m else None
+        parts = [scipy.sparse.block_array([[X, Y], [Z, held]], format="csc") if m else scipy.sparse.csc_array(X)
+                 for X, Y, Z in ((K, G.T, G), (D, None, None), (M, None, None))]
+        for part in parts:
+            part.eliminate_zeros()
+        pattern = abs(parts[0]) + abs(parts[1]) + abs(parts[2])  # no cancellation: the union of the nonzeros
+        pattern.sort_indices()
+        stiffness, damping, mass = (_on_pattern(pattern, part) for part in parts)
 
         def solve(omega, B):
-            P = K + 1j * omega * D - omega**2 * M
-            bordered = scipy.sparse.block_array([[P, G.T], [G, None]], format="csc") if G.shape[0] else P
+            P = scipy.sparse.csc_array((stiffness + 1j * omega * damping - omega**2 * mass, pattern.indices, pattern.indptr), shape=pattern.shape)
             try:
-                factors = scipy.sparse.linalg.splu(bordered)
+                factors = scipy.sparse.linalg.splu(P)
             except RuntimeError as error:  # SuperLU: "Factor is exactly singular"
                 raise _singular(owner, omega) from error
-            return factors.solve(np.vstack([B, np.zeros((G.shape[0], B.shape[1]))]).astype(complex))[:n]
+            return factors.solve(np.vstack([B, np.zeros((m, B.shape[1]))]).astype(complex))[:n]
 
         return solve
 
