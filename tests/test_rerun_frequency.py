@@ -109,3 +109,21 @@ def test_a_file_that_is_not_a_rerun_file_is_not_replaced(two_mass, tmp_path):
     with pytest.raises(exumodal.OutputPathError, match="exists and is not a Rerun file"):
         log_frequency_response(exumodal.frequency_response(mbs, [controller], [m1], HZ[:5], at="static"), victim)
     assert victim.read_text() == "mine"
+
+
+@pytest.mark.parametrize(
+    "values, label, factor",
+    [
+        (np.arange(100.0, 5000.0, 100.0), "f", 1),
+        ([0.05, 2.5, 4000.0], "f x 100", 100),
+        # the closest are 0.00182 Hz apart: 10^5 puts 182 steps between them; 1e-9 of 5e8 once passed the grid as whole
+        (np.geomspace(0.1, 5000.0, 600), "f x 100000 (rounded)", 10**5),
+    ],
+    ids=["whole", "hundredths", "wide-log-grid"],
+)
+def test_scaled_timeline_says_its_factor(values, label, factor):
+    from exumodal.rerun.streams import scaled_timeline
+
+    name, positions, scale = scaled_timeline("f", values)
+    assert (name, scale) == (label, factor)
+    assert_allclose(positions / scale, values, rtol=0, atol=0.5 / scale)

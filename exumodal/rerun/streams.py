@@ -202,5 +202,5 @@ def scaled_timeline(name, values):
 
 
 def _is_whole(values):
-    """Whether every value is a whole number (to round-off)."""
-    return np.allclose(values, np.round(values), rtol=0.0, atol=1e-9 * max(1.0, float(np.max(np.abs(values)))))
+    """Whether every value is a whole number (to round-off: 1e-12 of the largest, where a double has 1e-16)."""
+    return np.allclose(values, np.round(values), rtol=0.0, atol=1e-12 * max(1.0, float(np.max(np.abs(values)))))
