@@ -22,9 +22,11 @@ def load_example(name):
 
 
 def test_every_example_has_a_test():
-    # flexible_arm and radar are tested in test_flexible_arm.py and test_radar.py, the sweeps in test_sweep_examples.py
+    # flexible_arm and radar are tested in test_flexible_arm.py and test_radar.py, the sweeps in test_sweep_examples.py,
+    # amb_rotor in test_amb_rotor.py
     sweeps = {"one_dof_root_locus", "flexible_arm_sweep", "radar_pass_sweep", "rotor_campbell"}
-    assert {path.stem for path in EXAMPLES.glob("*.py")} == {"active_mass", "two_mass_noncollocated", "flexible_arm", "radar", "radar_pid_tuning", *sweeps}
+    expected = {"active_mass", "two_mass_noncollocated", "flexible_arm", "radar", "radar_pid_tuning", "amb_rotor", *sweeps}
+    assert {path.stem for path in EXAMPLES.glob("*.py")} == expected
 
 
 def test_active_mass(capsys):
