@@ -499,16 +499,7 @@ def _sweep(arguments, out):
             )
     finally:
         executor.shutdown(cancel_futures=True)
-    rrd = None
-    if arguments.rrd is not None:
-        log_sweep(result, arguments.rrd, overwrite=arguments.force)
-        rrd = None if rerun_logging.disabled() else str(arguments.rrd)
-    if arguments.json:
-        _print_json(out, sweep_json(result, rrd))
-    else:
-        print(_sweep_table(result), file=out)
-        if rrd is not None:
-            print(f"written to {rrd} (replay: rerun {rrd})", file=out)
+    _report(arguments, out, result, log_sweep, sweep_json, _sweep_table)
     for failure in result.failures:
         print(f"exumodal: sweep: {failure}", file=sys.stderr)
     if result.failures:
@@ -618,7 +609,12 @@ def _frequency_command(arguments, out, analyse, log, document, text):
     if arguments.rrd is not None:
         _check_rrd_target(arguments.rrd, arguments.force)
     _, mbs = _build_script(arguments)
-    result = analyse(mbs, hz)
+    _report(arguments, out, analyse(mbs, hz), log, document, text)
+    return 0
+
+
+def _report(arguments, out, result, log, document, text):
+    """Write ``result`` to the --rrd file by ``log``, then print ``document(result, rrd)`` (--json) or ``text(result)``."""
     rrd = None
     if arguments.rrd is not None:
         log(result, arguments.rrd, overwrite=arguments.force)
@@ -629,7 +625,6 @@ def _frequency_command(arguments, out, analyse, log, document, text):
         print(text(result), file=out)
         if rrd is not None:
             print(f"written to {rrd} (replay: rerun {rrd})", file=out)
-    return 0
 
 
 def _frf(arguments, out):

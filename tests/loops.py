@@ -33,3 +33,13 @@ def two_forces_two_sensors():
     gain = np.array([[30.0, 5.0], [-4.0, 20.0]])
     controller = exumodal.StateSpaceController(mbs, sensors=markers, D=gain)
     return mbs, controller, gain, markers
+
+
+def open_loop_response(mbs, markers, hz):
+    """(n_frequencies x 2 x 2) python-control's response of the masses at ``markers`` to forces there, the
+    controllers left out of the linearization; and the masses' labels."""
+    import control
+
+    names = [f"node{mbs.GetMarker(marker)['nodeNumber']}/q0" for marker in markers]
+    plant = exumodal.linearize(mbs, include_controllers=False).to_statespace(inputs=names, outputs=names)
+    return np.moveaxis(control.frequency_response(plant, 2 * np.pi * np.asarray(hz)).complex, -1, 0), names

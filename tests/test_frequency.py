@@ -22,7 +22,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.models import cart_pendulum, one_dof
-from loops import filtered_pid_loop, two_forces_two_sensors
+from loops import filtered_pid_loop, open_loop_response, two_forces_two_sensors
 
 ROOT = Path(__file__).resolve().parents[1]
 HZ = np.linspace(0.05, 5.0, 100)
@@ -256,11 +256,9 @@ def test_a_filtered_pid_reference_is_one_minus_its_sensitivity():
 
 def test_a_mimo_controller_has_one_input_per_reference():
     """Two references of a 2 x 2 static gain K: y = (I + G K)^-1 G K r, G python-control's open loop (1e-10)."""
-    control = pytest.importorskip("control")
+    pytest.importorskip("control")
     mbs, controller, gain, markers = two_forces_two_sensors()
-    names = [f"node{mbs.GetMarker(marker)['nodeNumber']}/q0" for marker in markers]
-    plant = exumodal.linearize(mbs, include_controllers=False).to_statespace(inputs=names, outputs=names)
-    G = np.moveaxis(control.frequency_response(plant, 2 * np.pi * HZ).complex, -1, 0)
+    G, names = open_loop_response(mbs, markers, HZ)
     expected = np.linalg.solve(np.eye(2) + G @ gain, G @ gain)
     response = exumodal.frequency_response(mbs, [controller], names, HZ)
     assert response.inputs == (f"{controller.name}/r0", f"{controller.name}/r1")

@@ -25,7 +25,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.models import one_dof
-from loops import filtered_pid_loop, two_forces_two_sensors
+from loops import filtered_pid_loop, open_loop_response, two_forces_two_sensors
 
 ROOT = Path(__file__).resolve().parents[1]
 HZ = np.linspace(0.05, 10.0, 400)
@@ -115,11 +115,9 @@ def test_an_unstable_loop_is_said():
 
 
 def test_a_mimo_loop_is_inverse_of_i_plus_kg():
-    control = pytest.importorskip("control")
+    pytest.importorskip("control")
     mbs, controller, gain, markers = two_forces_two_sensors()
-    names = [f"node{mbs.GetMarker(marker)['nodeNumber']}/q0" for marker in markers]
-    plant = exumodal.linearize(mbs, include_controllers=False).to_statespace(inputs=names, outputs=names)
-    G = np.moveaxis(control.frequency_response(plant, 2 * np.pi * HZ).complex, -1, 0)
+    G, _ = open_loop_response(mbs, markers, HZ)
     S = np.linalg.inv(np.eye(2) + gain @ G)
     loop = exumodal.sensitivity(mbs, controller, HZ)
     assert_allclose(loop.S, S, rtol=1e-10, atol=1e-12)
