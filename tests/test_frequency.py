@@ -13,6 +13,7 @@ References, independent of exumodal:
   0.5 Hz), is within 1e-10 of the exact response.
 """
 
+import contextlib
 from pathlib import Path
 
 import exudyn as exu
@@ -34,9 +35,10 @@ def one_dof_system(**parameters):
     return mbs
 
 
-def test_frequencies_in_parallel_are_the_same():
-    """An executor gets the frequencies in blocks (the linearization pickled with each): worker processes give the
-    serial response (1e-14) in order; a singular P(i w) in a worker raises its ModelError here."""
+@pytest.mark.parametrize("kind", ["serial", "spawn", "dask"])
+def test_frequencies_in_parallel_are_the_same(kind, request):
+    """An executor gets the frequencies in blocks (M, D, K and G pickled with each): worker processes and a Dask
+    cluster give the serial response (1e-14) in order; a singular P(i w) in a worker raises its ModelError here."""
     import concurrent.futures
     import multiprocessing
 
@@ -45,15 +47,19 @@ def test_frequencies_in_parallel_are_the_same():
     lin = exumodal.linearize(mbs, at="static").to_sparse()
     masses = [str(label) for label, state in zip(lin.labels, lin.controller_states) if not state]
     serial = exumodal.frequency_response(lin, masses, masses, HZ)
-    with concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
-        parallel = exumodal.frequency_response(lin, masses, masses, HZ, executor=pool)
+    free = exumodal.linearize(one_dof_system(k=0.0, c=0.0, kp=0.0, kd=0.0), include_controllers=False)  # a free mass
+    with contextlib.ExitStack() as stack:
+        if kind == "serial":
+            executor = exumodal.SerialExecutor()
+        elif kind == "spawn":
+            executor = stack.enter_context(concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")))
+        else:
+            executor = request.getfixturevalue("dask_executor")
+        parallel = exumodal.frequency_response(lin, masses, masses, HZ, executor=executor)
         assert_allclose(parallel.values, serial.values, rtol=1e-14)
         assert parallel.peaks == serial.peaks
-        free = exumodal.linearize(one_dof_system(k=0.0, c=0.0, kp=0.0, kd=0.0), include_controllers=False)  # a free mass
         with pytest.raises(exumodal.ModelError, match="singular"):
-            exumodal.frequency_response(free, ["node0/q0"], ["node0/q0"], [1.0, 0.0, 2.0], executor=pool)
-    local = exumodal.frequency_response(lin, masses, masses, HZ, executor=exumodal.SerialExecutor())
-    assert_allclose(local.values, serial.values, rtol=1e-14)
+            exumodal.frequency_response(free, ["node0/q0"], ["node0/q0"], [1.0, 0.0, 2.0], executor=executor)
 
 
 @pytest.mark.parametrize("quantity, power", [("displacement", 0), ("velocity", 1), ("acceleration", 2)])

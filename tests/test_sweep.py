@@ -37,14 +37,6 @@ def one_dof_roots(m, k, c, kp, kd, **_):
     return (-damping + root) / (2 * m), (-damping - root) / (2 * m)
 
 
-@pytest.fixture(scope="module")
-def dask_executor():
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        with distributed.Client(cluster) as client:
-            yield client.get_executor()
-
-
 @pytest.mark.parametrize(
     "axis, values",
     [("kp", np.linspace(0.0, 100.0, 51)), ("kd", np.linspace(0.0, 40.0, 41))],
