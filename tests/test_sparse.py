@@ -484,11 +484,15 @@ def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs
     them: they are returned, the band ends below those estimates (it says so) and holds only modes, none twice, and
     they are those of a coarse mesh (40 elements, the dense solver) to COARSE_MESH_AGREEMENT. Where the
     poor estimates fall depends on the rounding of BLAS and SuperLU (15 modes lay below them on one machine, 6 on an
-    AMD EPYC with OpenBLAS 0.3.31, where 12 and 15 are refused)."""
+    AMD EPYC with OpenBLAS 0.3.31, where 12 and 15 are refused); on an Intel Xeon with OpenBLAS 0.3.31 there were
+    none, and the deflated run's check closed the band (18 modes in it). Either way the band holds only modes, none
+    twice, the coarse mesh's; test_modes_near_a_shift_of_a_free_plate_end_the_band_below_its_rigid_modes ends a band at
+    such estimates on every machine."""
     parameters = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "flexible_arm.py"))["PARAMETERS"]
     flexible_arm.build(mbs, n_elements=2000, **parameters)
     fine = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=6)
-    assert "estimate(s) zero within their error bounds" in fine.band.check
+    check = fine.band.check
+    assert "estimate(s) zero within their error bounds" in check or check.startswith("a deflated Arnoldi run's dominant eigenvalue lies outside")
     assert np.all(np.abs(fine.eigenvalues) < fine.band.radius) and "rigid" not in fine.kinds
     assert np.all(np.diff(np.abs(fine.eigenvalues)) > 1e-3 * np.abs(fine.eigenvalues[1:]))  # no mode twice
     container = exu.SystemContainer()
