@@ -322,9 +322,9 @@ def frequency_response(
         nan).
     executor : concurrent.futures.Executor, optional
         Where the frequencies are solved: default None, here; an executor
-        (a ``ProcessPoolExecutor``, :func:`exumodal.default_executor`, a
-        Dask client's ``get_executor()``) gets them in blocks, M, D, K and
-        the constraint Jacobian pickled with each, and is left running.
+        (a ``concurrent.futures.ProcessPoolExecutor``, a Dask client's
+        ``get_executor()``) gets them in blocks, M, D, K and the constraint
+        Jacobian pickled with each, and is left running.
     progress : bool or None, optional
         A progress bar on stderr: None (default) on a terminal once the run
         takes 2 s, True always, False never.
