@@ -148,6 +148,29 @@ def test_a_linearization_is_refused_with_the_reason():
         exumodal.sensitivity(exumodal.linearize(mbs), controller, HZ)
 
 
+def test_a_sparse_model_is_numpys_dense_loop():
+    """A 600-mass chain (above SPARSE_ABOVE: linearized sparse, one SuperLU per frequency) with a PD at its middle:
+    S = 1 / (1 + c g), g from numpy's dense solve of the plant (the PD taken out of K and D), to 1e-10; the closed
+    loop's stability is not known (its modes are not all solved): None."""
+    from exumodal.models import chain
+
+    mbs = exu.SystemContainer().AddSystem()
+    handles = chain.build(mbs, n=600, stiffness=1e4, damping=0.5, force=0.0, controllers=[dict(sensor=300, kp=200.0, kd=5.0)])
+    lin = exumodal.linearize(mbs)
+    assert lin.is_sparse
+    loop = exumodal.sensitivity(mbs, handles.controllers[0], np.linspace(0.1, 2.0, 7))
+    assert loop.closed_loop_stable is None
+    M, D, K = (matrix.toarray() for matrix in (lin.M, lin.D, lin.K))
+    j = [str(label) for label in lin.labels].index(f"node{mbs.GetMarker(handles.markers[300])['nodeNumber']}/q0")
+    for S, f in zip(loop.S[:, 0, 0], loop.frequencies_hz):
+        s = 2j * np.pi * f
+        c = 200.0 + 5.0 * s
+        P = K + s * D + s**2 * M
+        P[j, j] -= c  # the collocated PD's stiffness and damping out: the plant
+        g = np.linalg.solve(P, np.eye(len(P))[:, j])[j]
+        assert_allclose(S, 1 / (1 + c * g), rtol=1e-10)
+
+
 def test_a_loop_without_crossings_says_so():
     """The 1-DOF PD loop: L = (kp + kd s) / (m s^2 + c s + k) lags by less than 180 deg at every frequency (at most
     180 deg from the mass-spring, less the PD's lead), so it never crosses the negative real axis: gain margin inf,
