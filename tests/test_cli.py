@@ -285,10 +285,10 @@ def test_bad_arguments_give_one_line_and_exit_2(tmp_path, arguments, message):
 
 def test_other_errors_name_their_kind():
     """An error that is not exumodal's (a bug, or an Exudyn error that exumodal does not translate): its kind, and where to look."""
-    from exumodal.cli import _error_message
+    from exumodal.cli.common import error_message
 
-    assert _error_message(ZeroDivisionError("division by zero"), None) == "ZeroDivisionError: division by zero (--traceback shows where)"
-    assert _error_message(np.linalg.LinAlgError("Singular matrix"), None) == "numpy.LinAlgError: Singular matrix (--traceback shows where)"
+    assert error_message(ZeroDivisionError("division by zero"), None) == "ZeroDivisionError: division by zero (--traceback shows where)"
+    assert error_message(np.linalg.LinAlgError("Singular matrix"), None) == "numpy.LinAlgError: Singular matrix (--traceback shows where)"
 
 
 # --- 3. builders ----------------------------------------------------------------------------------------------
