@@ -41,8 +41,8 @@ from data import two_oscillators  # noqa: E402
 from rigid_bodies import NODE_TYPES, TURNS, physical_pendulum, spinning_box  # noqa: E402
 from helpers import add_chain, assert_same_modes, chain_matrices, companion_eigenvalues, upper_half  # noqa: E402
 
-# a beam 1e9 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
-STIFF_BEAM = dict(length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e9, GA=5e9)
+# a beam 1e11 times stiffer in shear and tension than in bending on the hub of examples/flexible_arm.py
+STIFF_BEAM = dict(length=1.0, EI=5.0, rhoA=0.25, hub_inertia=0.02, kp=20.0, kd=0.5, EA=5e11, GA=5e11)
 
 
 def _starting_static(mbs, build, **kwargs):
@@ -502,8 +502,24 @@ def test_the_band_ends_below_estimates_too_ill_conditioned_to_tell_from_zero(mbs
     assert_allclose(fine.eigenvalues, coarse.eigenvalues, rtol=COARSE_MESH_AGREEMENT, atol=0)
 
 
+@pytest.mark.parametrize("sensor", ["tip_angle", "hub"])
+def test_a_beam_stiff_in_shear_and_tension_has_the_bending_modes_of_a_softer_one(mbs, sensor):
+    """A beam 1e9 times stiffer in shear and tension than in bending (EA = GA = 5e9, P(0)'s condition near 1e14):
+    the dense solver calls its lowest modes rigid (zero within its error bounds), but the shift-invert operator,
+    its second block scaled by the wanted modes' |lambda|, resolves them. They are the bending modes of the same
+    beam 100 times softer in shear and tension (5e7, a well-conditioned dense solve), within the sparse solve's
+    own error bounds plus the two beams' difference (their 5e5 and 5e7 versions differ by 4e-4)."""
+    flexible_arm.build(mbs, n_elements=100, sensor=sensor, **dict(STIFF_BEAM, EA=5e9, GA=5e9))
+    stiff = exumodal.solve_modes(exumodal.linearize(mbs), n_modes=12)
+    softer_model = exu.SystemContainer().AddSystem()
+    flexible_arm.build(softer_model, n_elements=100, sensor=sensor, **dict(STIFF_BEAM, EA=5e7, GA=5e7))
+    softer = exumodal.solve_modes(exumodal.linearize(softer_model).to_dense(), n_modes=12)
+    assert "rigid" not in softer.kinds + stiff.kinds
+    assert np.all(np.abs(stiff.eigenvalues - softer.eigenvalues) <= stiff.error_bounds + 1e-3 * np.abs(softer.eigenvalues))
+
+
 def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):
-    """A beam 1e9 times stiffer in shear and tension than in bending (P(0)'s condition near 1e14) with its PD
+    """A beam 1e11 times stiffer in shear and tension than in bending (1e9 is resolved, see above) with its PD
     controller sensing the tip's rotation (non-collocated: a non-symmetric pencil, whose left vectors come from the
     transposed problem): Arnoldi's estimates beyond the lowest modes are not eigenvalues and find no left partner (the
     dense solver calls the two lowest rigid, its error bounds exceed them). Asking for 20 modes is refused after two
