@@ -64,7 +64,7 @@ def three_masses():
 
 def sixty_masses():
     """A chain of 60 unequal masses (1 +- 0.5 kg, springs 1.3e6 N/m, three dampers) and a P controller sensing mass 11
-    and pushing mass 51 (non-symmetric K: the sparse solver's left vectors come from the transposed problem).
+    and pushing mass 51 (non-symmetric K: the sparse solver's left vectors come from inverse iteration at each eigenvalue).
     Lowest |lambda| = 32 rad/s."""
     n = 60
     masses = 1.0 + 0.5 * np.sin(np.arange(n))

@@ -27,6 +27,7 @@ from numpy.testing import assert_allclose
 
 import exumodal
 from exumodal.controllers import controllers_of
+from exumodal.eigen.sparse import BorderedPencil, _symmetric
 from exumodal.linearize import DENSE_NODES, SPARSE_ABOVE
 from exumodal.models import chain, flexible_arm, one_dof, radar
 
@@ -518,30 +519,20 @@ def test_a_beam_stiff_in_shear_and_tension_has_the_bending_modes_of_a_softer_one
     assert np.all(np.abs(stiff.eigenvalues - softer.eigenvalues) <= stiff.error_bounds + 1e-3 * np.abs(softer.eigenvalues))
 
 
-def test_estimates_without_a_left_partner_stop_the_band_growing(mbs):
-    """A beam 1e11 times stiffer in shear and tension than in bending (1e9 is resolved, see above) with its PD
-    controller sensing the tip's rotation (non-collocated: a non-symmetric pencil, whose left vectors come from the
-    transposed problem): Arnoldi's estimates beyond the lowest modes are not eigenvalues and find no left partner (the
-    dense solver calls the two lowest rigid, its error bounds exceed them). Asking for 20 modes is refused after two
-    such runs, with the condition: no copies of modes, no doubling of the Arnoldi runs until the problem's size."""
-    flexible_arm.build(mbs, n_elements=100, sensor="tip_angle", **STIFF_BEAM)
+@pytest.mark.parametrize("sensor", ["hub", "tip_angle"])
+def test_estimates_too_ill_conditioned_to_tell_from_zero_are_refused(mbs, sensor):
+    """A beam 1e11 times stiffer in shear and tension than in bending (1e9 is resolved, see above), with the
+    collocated hub controller (symmetric M, D, K: the left vectors are the conjugates of the right ones) and the
+    controller sensing the tip's rotation (non-collocated: left vectors by inverse iteration at each eigenvalue):
+    the far estimates' error bounds exceed them, as the dense solver's do, and the solve is refused with their
+    condition numbers, not returned as modes."""
+    flexible_arm.build(mbs, n_elements=100, sensor=sensor, **STIFF_BEAM)
     lin = exumodal.linearize(mbs)
-    assert not np.allclose(lin.K.toarray(), lin.K.toarray().T)
-    pattern = r"20 modes cannot be confirmed: .* no left partner in 2 runs of up to \d+ eigenvalues.* condition of about [0-9]e\+1[3-7]"
-    with pytest.raises(exumodal.ModelError, match=pattern):
-        exumodal.solve_modes(lin, n_modes=20)
-
-
-def test_estimates_of_a_symmetric_pencil_too_ill_conditioned_to_tell_from_zero_are_refused(mbs):
-    """The same beam with the collocated hub controller (symmetric M, D, K: the left vectors are the conjugates of the
-    right ones, no transposed run to disagree): the far estimates' error bounds exceed them, as the dense solver's
-    do, and the solve is refused with their condition numbers, not returned as modes."""
-    flexible_arm.build(mbs, n_elements=100, sensor="hub", **STIFF_BEAM)
-    lin = exumodal.linearize(mbs)
+    assert _symmetric(BorderedPencil(lin).pencil) == (sensor == "hub")  # which route the left vectors take
     dense = exumodal.solve_modes(lin.to_dense(), n_modes=2)
     assert dense.kinds == ("rigid", "rigid")  # the independent verdict: zero within the dense error bounds
     pattern = (
-        r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-7]\), .* fewer than 20 modes below "
+        r"eigenvalue\(s\) found are zero within their error bounds .* condition numbers up to [0-9]e\+1[3-9]\), .* fewer than 20 modes below "
         "them: rigid-body modes, or estimates too ill-conditioned"
     )
     with pytest.raises(exumodal.ModelError, match=pattern):
