@@ -44,12 +44,11 @@ def _lateral_axes(spin):
 def _orbit_rows(lin):
     """(weight, row_a, row_b) per spinning body and part (translation, tilt): row_a @ x and row_b @ x are a shape x's
     lateral components (t_a, t_b or d_a, d_b), weight the body's mass or transverse moment of inertia."""
-    index = {str(label): i for i, label in enumerate(lin.labels)}
+    spinning = [node for node, frame in lin.rotation_frames.items() if frame == "spatial" and np.any(lin.spins[node])]
+    index = {str(label): i for i, label in enumerate(lin.labels)} if spinning else {}
     rows = []
-    for node, frame in lin.rotation_frames.items():
+    for node in spinning:
         spin = lin.spins[node]
-        if frame != "spatial" or not np.any(spin):
-            continue
         _, a, b = _lateral_axes(spin)
         for axes, (along_a, along_b) in ((_AXES[:3], (a, b)), (_AXES[3:], (b, -a))):
             present = [(k, index[f"node{node}/{axis}"]) for k, axis in enumerate(axes) if f"node{node}/{axis}" in index]

@@ -8,6 +8,7 @@ independent dense eigen-solve of hand-assembled M, D, K.
 import math
 
 import exudyn as exu
+import exudyn.itemInterface as items
 import numpy as np
 import pytest
 from exudyn.itemInterface import (
@@ -15,6 +16,8 @@ from exudyn.itemInterface import (
     MarkerBodyPosition,
     MarkerNodeCoordinate,
     Node1D,
+    NodePoint,
+    NodePoint2D,
     NodePointGround,
     ObjectConnectorCoordinateSpringDamper,
     ObjectGround,
@@ -24,6 +27,7 @@ from numpy.testing import assert_allclose
 from helpers import add_chain, chain_matrices, companion_eigenvalues, upper_half
 
 import exumodal
+from exumodal.linearize.sparse import _ZERO_LHS
 from exumodal.models import one_dof
 
 
@@ -225,3 +229,32 @@ def test_exudyn_own_analysis_misses_a_load_controller(mbs):
     result = exumodal.modal_analysis(mbs)
     assert round(result.damped_frequencies_hz[0], 2) == 1.06
     assert_allclose(result.damped_frequencies_hz, [math.sqrt(44.0) / (2 * math.pi)], rtol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "kind, node, size",
+    [("MassPoint", NodePoint, 3), ("MassPoint2D", NodePoint2D, 2), ("Mass1D", Node1D, 1), ("RotationalMass1D", Node1D, 1)],
+)
+def test_the_objects_the_sparse_linearization_does_not_probe_have_no_lhs(mbs, kind, node, size):
+    """The sparse backend neither probes nor differentiates the ODE2LHS of the point masses in its table (their
+    equations are M q'' = f): Exudyn's own LHS of each is zero at random moving states, and a chain of them with a
+    spring has the stiffness of the spring alone."""
+    assert kind in _ZERO_LHS
+    rng = np.random.default_rng(24)
+    numbers = []
+    for _ in range(3):
+        reference, initial, velocity = (list(rng.uniform(-2.0, 2.0, size)) for _ in range(3))
+        number = mbs.AddNode(node(referenceCoordinates=reference, initialCoordinates=initial, initialVelocities=velocity))
+        inertia = dict(inertia=1.5) if kind == "RotationalMass1D" else dict(mass=1.5)
+        numbers.append(mbs.AddObject(getattr(items, f"Object{kind}")(nodeNumber=number, **inertia)))
+    markers = [mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.GetObject(o)["nodeNumber"], coordinate=0)) for o in numbers[:2]]
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=markers, stiffness=7.0, damping=0.3))
+    mbs.Assemble()
+    for number in numbers:
+        assert mbs.GetObject(number)["objectType"] == kind
+        assert np.all(np.asarray(mbs.ComputeItem(number, exu.ComputeItemType.ODE2LHS)) == 0.0)
+    with pytest.warns(exumodal.errors.NonEquilibriumWarning):  # moving, the spring stretched
+        lin = exumodal.linearize(mbs, sparse=True)
+    expected = np.zeros((lin.size, lin.size))
+    expected[np.ix_([0, size], [0, size])] = [[7.0, -7.0], [-7.0, 7.0]]
+    assert_allclose(lin.K.toarray(), expected, rtol=0, atol=1e-12)

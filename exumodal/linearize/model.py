@@ -529,10 +529,26 @@ class ExudynModel:
     # --- items -----------------------------------------------------------------------------------------
 
     @cached_property
+    def object_types(self):
+        """Per object, its type (``mbs.GetObject(i)["objectType"]``, e.g. ``"Mass1D"``)."""
+        return tuple(self.mbs.GetObject(i)["objectType"] for i in range(self.mbs.systemData.NumberOfObjects()))
+
+    @cached_property
     def object_offers(self):
         """Per object, what ``mbs.ComputeItem`` offers for it, as the item types' integer values (a set of those is
-        tested 30 times faster than one of the enumeration's)."""
-        return tuple(frozenset(map(int, self.mbs.ComputeItem(exu.ObjectIndex(i)))) for i in range(self.mbs.systemData.NumberOfObjects()))
+        tested 30 times faster than one of the enumeration's). Exudyn's offers are its object types' (an item offered
+        but not analytic for one object raises when computed): asked once per type, which halves the time of reading
+        them on a 100 000-object chain."""
+        by_type = {}
+        for number, kind in enumerate(self.object_types):
+            if kind not in by_type:
+                by_type[kind] = frozenset(map(int, self.mbs.ComputeItem(exu.ObjectIndex(number))))
+        return tuple(by_type[kind] for kind in self.object_types)
+
+    @cached_property
+    def _object_coordinates(self):
+        data = self.mbs.systemData
+        return tuple(np.array(data.GetObjectLTGODE2(number), dtype=int) for number in range(data.NumberOfObjects()))
 
     @cached_property
     def constraint_objects(self):
@@ -578,8 +594,8 @@ class ExudynModel:
         return [f"{i} ({self.mbs.GetObject(i)['name']})" for i in range(data.NumberOfObjects()) if len(data.GetObjectLTGODE1(i))]
 
     def object_coordinates(self, number):
-        """The object's global ODE2 coordinates (its local-to-global map; may repeat a global one)."""
-        return np.array(self.mbs.systemData.GetObjectLTGODE2(number), dtype=int)
+        """The object's global ODE2 coordinates (its local-to-global map; may repeat a global one), read once per model."""
+        return self._object_coordinates[number]
 
     def object_equations(self, number):
         """The object's global algebraic equations."""
@@ -592,6 +608,15 @@ class ExudynModel:
         """
         try:
             return np.asarray(self.mbs.ComputeItem(exu.ObjectIndex(number), what), dtype=float)
+        except exu.ExudynValueError as error:
+            raise ValueError(str(error)) from error
+
+    def compute_items(self, numbers, what):
+        """``mbs.ComputeItem`` of each object of ``numbers`` (of one type and size) at the current state, as one float
+        array (objects first). Raises :class:`ValueError` where the item is offered but not analytic for one of them."""
+        compute, index = self.mbs.ComputeItem, exu.ObjectIndex
+        try:
+            return np.array([compute(index(number), what) for number in numbers], dtype=float)
         except exu.ExudynValueError as error:
             raise ValueError(str(error)) from error
 

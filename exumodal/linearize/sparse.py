@@ -56,6 +56,10 @@ _CUT_ABOVE = 16
 #: objects whose MassMatrix ``mbs.ComputeItem`` does not give in exudyn 1.13.6 ("MatrixContainer::GetInternalDenseMatrix
 #: failed": Exudyn writes their constant mass matrices as sparse triplets), with their number of coordinates
 _POINT_MASSES = {"MassPoint": 3, "MassPoint2D": 2, "RigidBody2D": 3}
+#: objects whose ODE2LHS is zero in every state (a point mass's equations are M q'' = f; tests/test_linearize.py checks
+#: it against Exudyn at random moving states): not probed, nor differentiated (a chain's masses were half its
+#: ComputeItem calls)
+_ZERO_LHS = frozenset({"Mass1D", "MassPoint", "MassPoint2D", "RotationalMass1D"})
 
 
 class _Item(NamedTuple):
@@ -178,6 +182,8 @@ def moving_connector_stiffness(model):
     """
     info, n = model.info, model.info.n
     moving = model.velocities() != 0.0
+    if not (info.parameter_rotations.any() and moving.any()):
+        return scipy.sparse.csr_array((n, n)), 0.0
     jacobian = int(ITEM.JacobianODE2)
     items, analytic = [], []
     for number, offered in enumerate(model.object_offers):
@@ -264,31 +270,49 @@ class SparseBackend:
 
     def _compute(self, number, what):
         """A function that returns the object's ``what`` at the current state."""
-        if what == ITEM.MassMatrix and self.model.object(number)["objectType"] in _POINT_MASSES:
+        if what == ITEM.MassMatrix and self.model.object_types[number] in _POINT_MASSES:
             return _point_mass(self.model.object(number), number)
         return lambda: self.model.compute_item(number, what)
 
     def _local_matrices(self, what):
         """(object number, global coordinates, ``what`` matrix in them) of every object with coordinates that offers ``what``.
 
-        Each matrix is cut to the coordinates it couples (a row or column not all zero): an object on one
+        Computed by object type and size, one array per group (:meth:`ExudynModel.compute_items`). Each
+        matrix is cut to the coordinates it couples (a row or column not all zero): an object on one
         coordinate of a large node (a spring on one joint of a kinematic tree's ``NodeGenericODE2``) has the
         whole node's coordinates, and its n x n matrix would otherwise be scattered (and kept) whole.
         """
         key = int(what)
+        groups = defaultdict(list)
+        for number, ltg, offers in self._objects:
+            if key in offers and len(ltg):
+                groups[self.model.object_types[number], len(ltg)].append(number)
         matrices = []
-        for position, (number, ltg, offers) in enumerate(self._objects):
-            if key not in offers or not len(ltg):
-                continue
-            try:
-                matrices.append(_coupled(number, ltg, self._compute(number, what)()))
-            except ValueError:
-                # offered but not analytic here (a connector on a marker without its Jacobian's derivative, e.g. on
-                # a reduced flexible body's mesh nodes): its LHS is differentiated instead, as Exudyn's system Jacobian does
-                if key not in _DIFFERENTIATED:
-                    raise
-                self._objects[position] = (number, ltg, offers - {key})
+        for (kind, _), numbers in groups.items():
+            if what == ITEM.MassMatrix and kind in _POINT_MASSES:
+                computed = [(number, _point_mass(self.model.object(number), number)()) for number in numbers]
+            else:
+                try:
+                    computed = list(zip(numbers, self.model.compute_items(numbers, what)))
+                except ValueError:
+                    computed = self._analytic(numbers, what)
+            matrices += [_coupled(number, self._objects[number][1], local) for number, local in computed]
         return matrices
+
+    def _analytic(self, numbers, what):
+        """(number, ``what``) of the objects among ``numbers`` where it is analytic at this state; the others no longer
+        offer it (a connector on a marker without its Jacobian's derivative, e.g. on a reduced flexible body's mesh
+        nodes: its LHS is differentiated instead, as Exudyn's system Jacobian does)."""
+        computed = []
+        for number in numbers:
+            try:
+                computed.append((number, self.model.compute_item(number, what)))
+            except ValueError:
+                if int(what) not in _DIFFERENTIATED:
+                    raise
+                number, ltg, offers = self._objects[number]
+                self._objects[number] = (number, ltg, offers - {int(what)})
+        return computed
 
     def _assembled(self, local_matrices):
         """The sum of :meth:`_local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
@@ -314,11 +338,15 @@ class SparseBackend:
         ]
 
     def _lhs_items(self, without=(), rows=None):
-        """ODE2LHS items of the objects that lack any of the item types ``without`` and act on any of ``rows``."""
+        """ODE2LHS items of the objects that lack any of the item types ``without`` and act on any of ``rows``, but those
+        whose LHS is zero in every state (:data:`_ZERO_LHS`)."""
         without = frozenset(map(int, without))
+        types = self.model.object_types
         return self._items(
             ITEM.ODE2LHS,
-            lambda number, ltg, offers: (not without or not offers.issuperset(without)) and (rows is None or np.isin(ltg, rows).any()),
+            lambda number, ltg, offers: types[number] not in _ZERO_LHS
+            and (not without or not offers.issuperset(without))
+            and (rows is None or np.isin(ltg, rows).any()),
         )
 
     # --- the backend's quantities -----------------------------------------------------------------------

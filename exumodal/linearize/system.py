@@ -63,7 +63,7 @@ def _labels(owner, name, labels, count, default):
     labels = tuple(labels) if labels else default
     if len(labels) != count:
         raise ParameterError(f"{owner}: {name} must have {count} entries, got {len(labels)}")
-    return tuple(CoordinateLabel(*label) for label in labels)
+    return tuple(label if type(label) is CoordinateLabel else CoordinateLabel(*label) for label in labels)
 
 
 #: how an operating point was found
