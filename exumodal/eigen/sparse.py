@@ -235,6 +235,16 @@ def _found(T, k, rng):
     return _Found(values, vectors, outside, bool(finite.all()))
 
 
+def _without_lower_conjugates(eigenvalues):
+    """A mask of the eigenvalues but those below the real axis whose conjugate is among them (to :data:`_REAL`)."""
+    lower = np.flatnonzero(eigenvalues.imag < 0)
+    distance = np.abs(eigenvalues[lower, None] - eigenvalues.conj()[None, :])
+    distance[np.arange(len(lower)), lower] = np.inf
+    keep = np.ones(len(eigenvalues), dtype=bool)
+    keep[lower[distance.min(axis=1, initial=np.inf) <= _REAL * np.abs(eigenvalues[lower])]] = False
+    return keep
+
+
 def _modes_inside(eigenvalues, sigma, radius, which):
     """How many modes (one per conjugate pair, every real eigenvalue) lie where the band is complete for ``which``."""
     upper = eigenvalues.imag > _REAL * np.abs(eigenvalues)
@@ -250,28 +260,22 @@ def _left_vectors(bordered, factorization, lam, X):
     """Left eigenvectors y (y^H P(lambda) = 0): :data:`_LEFT_STEPS` steps of inverse iteration at each eigenvalue,
     P(lambda)^H y_new = P'(lambda)^H y from y = conj(x) (exact for a symmetric pencil), with its own LU of P(lambda).
 
-    One LU per conjugate pair (the other's left vector is the conjugate). On a 50 000-mass chain with 3
-    non-collocated PD controllers these 15 LUs took 0.4 s, where an Arnoldi run on the transposed problem
-    took 3.1 s; a 3-D mesh's LU is dearer, but its controllers are seldom non-collocated. A real eigenvalue
-    keeps ``factorization``, a complex one SuperLU's.
+    One LU per eigenvalue (one per mode: the lower of each conjugate pair is left out before). On a 50 000-mass
+    chain with 3 non-collocated PD controllers these 15 LUs took 0.4 s, where an Arnoldi run on the transposed
+    problem took 3.1 s; a 3-D mesh's LU is dearer, but its controllers are seldom non-collocated. A real
+    eigenvalue keeps ``factorization``, a complex one SuperLU's.
     """
     pencil = bordered.pencil
     Y = np.zeros(X.shape, dtype=complex)
-    done = np.zeros(len(lam), dtype=bool)
-    for j in np.argsort(-lam.imag, kind="stable"):  # the upper half first: the lower half are their conjugates
-        if done[j]:
-            continue
-        factor = _factor_near(bordered, lam[j], factorization)
-        adjoint_derivative = (2.0 * lam[j] * pencil.M + pencil.D).T.conj()
+    for j, value in enumerate(lam):
+        factor = _factor_near(bordered, value, factorization)
+        adjoint_derivative = (2.0 * value * pencil.M + pencil.D).T.conj()
         y = X[:, j].conj()
         for _ in range(_LEFT_STEPS):
             # P(lambda)^H y = b  <=>  P(lambda)^T conj(y) = conj(b)
             y = np.conj(factor.solve(np.conj(adjoint_derivative @ y), transpose=True))
             y = y / np.linalg.norm(y)
-        Y[:, j], done[j] = y, True
-        conjugate = np.flatnonzero(~done & (np.abs(lam - lam[j].conjugate()) <= _REAL * np.abs(lam[j])))
-        if lam[j].imag != 0 and conjugate.size:
-            Y[:, conjugate[0]], done[conjugate[0]] = y.conj(), True
+        Y[:, j] = y
     return Y
 
 
@@ -363,7 +367,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     gamma = _block_scale(bordered, sigma, factor, rng)
     right_T = ShiftInvert(bordered, sigma, gamma, factor)
     limit = 2 * bordered.size - 2
-    k = min(2 * n_modes + 6, limit)
+    k = min(2 * n_modes + 4, limit)
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
@@ -371,7 +375,10 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
             break
         k = min(2 * k, limit)
     eigenvalues, right = _shapes(bordered, right_T, values, vectors)
-    eigenvalues = eigenvalues.astype(complex)
+    count = len(eigenvalues)
+    # a mode is one of each conjugate pair: the lower one's refinement would be the upper one's conjugate
+    upper = _without_lower_conjugates(eigenvalues)
+    eigenvalues, right = eigenvalues[upper].astype(complex), right[:, upper]
     symmetric = _symmetric(bordered.pencil)
     # y^H P(lambda) = 0 <=> P(conj lambda) y = 0 <=> y = conj(x) where the pencil is symmetric
     left = right.conj() if symmetric else _left_vectors(bordered, factorization, eigenvalues, right)
@@ -382,7 +389,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     band = Band(
         center=complex(sigma),
         radius=float(radius),
-        count=len(eigenvalues),
+        count=count,
         check=(
             "not checked: the deflated Arnoldi run converged to nothing"
             if outside is None
