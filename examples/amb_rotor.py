@@ -197,16 +197,31 @@ def transient_pole(near=648.7j, speed=SPEED, data=DATA, t_end=0.05, step=1e-5, a
     return identified, value, complex(mapped)
 
 
+def _decade(x):
+    """The power of ten at or above x: an agreement at the identification's rounding level, stated as a bound that
+    does not change with the last digit of the machine's arithmetic."""
+    return 10.0 ** np.ceil(np.log10(x))
+
+
 def transient_report(identified, value, mapped, data):
     """transient_pole's result as text."""
     ross = complex(data["modal_evalues_refined"][4])
     return (f"an Exudyn transient started in the exact mode at {value.imag:.4f} rad/s (step 1e-5 s, 0.05 s) shows {identified.real:.5f}"
-            f"{identified.imag:+.5f}i [1/s]:\n {abs(identified - mapped) / abs(value):.0e} from the exact pole through the integrator's root,"
+            f"{identified.imag:+.5f}i [1/s]:\n within {_decade(abs(identified - mapped) / abs(value)):.0e} of the exact pole through the integrator's root,"
             f" {abs(identified - value) / abs(value):.1e} from the exact pole (the step's period error), {abs(identified - ross) / abs(value):.1e} from ROSS's")
 
 
 def log_decrement(value):
     return -2 * np.pi * value.real / abs(value.imag) if value.imag else np.inf
+
+
+#: poles closer than this (relative) are one pole: the axial and torsional modes, which no bearing touches, agree with
+#: ROSS's to 1e-8, a figure that changes with the machine's LAPACK
+_SAME = 1e-7
+
+
+def _apart(gap):
+    return f"< {_SAME:.0e}" if gap < _SAME else f"{gap:.1e}"
 
 
 def report(rows, loops, exact, data):
@@ -221,16 +236,16 @@ def report(rows, loops, exact, data):
             lines.append(left + "no such mode in the closed loop")
             continue
         pole = row["exact"]
-        lines.append(left + f"{abs(pole.imag):17.4f} {log_decrement(pole):8.4f} {row['exact_whirl'] or '-':>9} {row['exact_mode']:5d} | "
-                     f"{row['gap']:8.1e} | {row['own_gap']:11.1e}")
+        lines.append(left + f"{abs(pole.imag):17.3f} {log_decrement(pole):8.4f} {row['exact_whirl'] or '-':>9} {row['exact_mode']:5d} | "
+                     f"{_apart(row['gap']):>8} | {_apart(row['own_gap']):>11}")
     zero = exact.eigenvalues[np.array(exact.kinds) == "rigid"]
     low = [value for value, kind in zip(exact.eigenvalues, exact.kinds) if kind != "rigid" and abs(value) < 30]
     lines += [
         "(apart: |lambda_exact - lambda_ROSS| / |lambda_ROSS|; own-w apart: the exact pole against ROSS's model with the",
-        " bearings evaluated at the mode's own frequency instead of the spin's)",
+        f" bearings evaluated at the mode's own frequency instead of the spin's; < {_SAME:.0e}: the same pole to the solvers' rounding)",
         f"the exact closed loop's lowest poles: {len(zero)} at lambda = 0 within their error bounds (the lateral rigid-body motions,",
         " which the bearings do not hold statically as ks + ki kp = 0, and the axial and torsional ones), then "
-        + ", ".join(f"{value.real:.4g}{value.imag:+.4g}i" for value in low) + " [1/s]",
+        + ", ".join(f"{value.real:.4g}{value.imag:+.3g}i" for value in low) + " [1/s]",
         f"loop sensitivity of each bearing axis at {float(data['senstest_speed']):g} rad/s, {SENSITIVITY_HZ[0]:g} to {SENSITIVITY_HZ[-1]:g} Hz and at ROSS's bins,"
         f" beside ROSS's chirp estimate (t_max {float(data['senstest_t_max']):g} s, dt {float(data['senstest_dt']):g} s: bins {1 / float(data['senstest_t_max']):g} Hz apart)",
     ]
