@@ -62,9 +62,11 @@ RIGID_ADVICE = (
 SMALL = 40
 # a deflated eigenvalue this close (relative) to the band's edge, or inside it, is missing from the band
 _EDGE = 1e-8
-# ARPACK's relative residual of the Ritz pairs (0, machine precision, took 45 000 operator applications
-# on a beam with Kelvin-Voigt damping, whose overdamped eigenvalues cluster at -EI/d)
-_TOLERANCE = 1e-13
+# ARPACK's relative residual of the Ritz pairs: they only start the refinement with P(sigma)'s LU, which takes
+# a well-conditioned mode's backward error to 1e-15 (1e-13 took 162 operator applications on a 50 000-mass random
+# chain, this 147, the same eigenvalues to 2e-14; 0, machine precision, took 45 000 on a beam with Kelvin-Voigt
+# damping, whose overdamped eigenvalues cluster at -EI/d)
+_TOLERANCE = 1e-10
 _RESTARTS = 1000
 # the deflated check run converges its eigenvalues to this (relative): enough to tell inside the band from outside
 _CHECK_TOLERANCE = 1e-8
