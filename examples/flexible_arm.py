@@ -9,9 +9,10 @@ damped swing of the whole arm, and the bending modes shift and get damped.
 (12 003 coordinates): exumodal then linearizes sparse and finds the lowest
 modes by shift-invert Arnoldi (the classical table needs the free hub's rigid
 mode, which only the dense solver finds, and is left out). The beam's stiff
-shear term makes P(0)'s condition about 1e14 there: the six lowest modes come
-with error bounds of a few 1/s, and ``--modes 20`` is refused, because
-Arnoldi's estimates above the fifteenth mode cannot be told from zero.
+shear term makes P(0)'s condition about 1e14 there: the modes come with error
+bounds of up to a few 1/s, and where one of Arnoldi's estimates cannot be told
+from zero the modes above it are refused (how many depends on the machine's
+rounding; ``--modes 20`` found all 20 on this repository's machine).
 """
 
 import argparse
