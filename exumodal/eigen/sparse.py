@@ -369,7 +369,9 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     gamma = _block_scale(bordered, sigma, factor, rng)
     right_T = ShiftInvert(bordered, sigma, gamma, factor)
     limit = 2 * bordered.size - 2
-    k = min(2 * n_modes + 4, limit)
+    # two per mode and six more: with four, a 27 000-mass cube's band ended inside a repeated eigenvalue, whose second
+    # copy refinement cannot move (its twin is nearer than the step) and a complex LU polished (15 s, not 10)
+    k = min(2 * n_modes + 6, limit)
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
