@@ -369,9 +369,10 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     gamma = _block_scale(bordered, sigma, factor, rng)
     right_T = ShiftInvert(bordered, sigma, gamma, factor)
     limit = 2 * bordered.size - 2
-    # two per mode and six more: with four, a 27 000-mass cube's band ended inside a repeated eigenvalue, whose second
-    # copy refinement cannot move (its twin is nearer than the step) and a complex LU polished (15 s, not 10)
-    k = min(2 * n_modes + 6, limit)
+    # two per mode and four more (ARPACK's speed depends on the gap behind the k-th: on a 100 000-mass random chain
+    # six more took 281 applications, four 116; a 27 000-mass cube's band then ends inside a repeated eigenvalue,
+    # whose second copy is polished with a complex LU: 15 s, not 10)
+    k = min(2 * n_modes + 4, limit)
     while True:
         values, vectors, outside, finite = _found(right_T, k, rng)
         radius = 1.0 / np.abs(values).min()
