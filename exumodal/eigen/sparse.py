@@ -388,6 +388,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     # y^H P(lambda) = 0 <=> P(conj lambda) y = 0 <=> y = conj(x) where the pencil is symmetric
     left = right.conj() if symmetric else _left_vectors(bordered, factorization, eigenvalues, right)
     eigenvalues, right, left, errors = _refined(bordered, factor, eigenvalues, right, left, symmetric)
+    del factor, right_T  # the polishing makes LUs of its own: not two at once (a 27 000-mass cube: 1.08 -> 0.85 GB)
     eigenvalues, right, left = _polished(bordered, factorization, eigenvalues, right, left, errors)
     far = radius - np.abs(eigenvalues - sigma)
 
