@@ -28,12 +28,13 @@ whose extra per-mode factorizations for modes far from sigma are not made here).
 """
 
 import numpy as np
+import scipy.optimize
 import scipy.sparse
 
 from ..errors import ModelError, ParameterError
 from ..results import Band
 from .pencil import Eigenpairs
-from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _modes_inside, _refined, partners
+from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _modes_inside, _refined
 
 #: how to get slepc4py; named in the error when it cannot be imported
 INSTALL = (
@@ -50,7 +51,21 @@ _TOLERANCE = 1e-13
 _ITERATIONS = 1000
 # the parallel direct solvers preferred for the LU of P(sigma), in this order
 _DIRECT = ("mumps", "superlu_dist")
+# a right and a left eigenvalue of the same mode agree to this (relative) before they are refined together
+_MATCH = 1e-3
 
+
+def partners(values, left_values):
+    """Per right eigenvalue the index of its left one, -1 where none is: an assignment (nearest in all), kept where
+    it is unambiguous: the left eigenvalue nearer than half the right one's distance to the others (or _MATCH)."""
+    rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
+    distance = np.abs(values[:, None] - values[None, :])
+    np.fill_diagonal(distance, np.inf)
+    allowed = np.maximum(_MATCH * np.abs(values), 0.5 * distance.min(axis=1, initial=np.inf))
+    partner = np.full(len(values), -1)
+    good = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
+    partner[rows[good]] = columns[good]
+    return partner
 
 def _slepc():
     """petsc4py's PETSc and slepc4py's SLEPc, initialized; an ImportError naming the install routes if missing."""

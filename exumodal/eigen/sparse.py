@@ -40,7 +40,6 @@ from inverse iteration at each eigenvalue with its own LU of P(lambda)
 from typing import NamedTuple
 
 import numpy as np
-import scipy.optimize
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -75,8 +74,6 @@ _CHECK_TOLERANCE = 1e-8
 _CHECK_SUBSPACE = 40
 # |Im lambda| below this (relative) counts as a real eigenvalue while counting the modes found
 _REAL = 1e-8
-# a right and a left eigenvalue of the same mode agree to this (relative) before they are refined together (SLEPc's)
-_MATCH = 1e-3
 # steps of inverse iteration at each eigenvalue for its left eigenvector (from the conjugate of the right one)
 _LEFT_STEPS = 2
 # M, D, K symmetric to this (relative, 1-norm): the left eigenvectors are the conjugates of the right ones
@@ -290,19 +287,6 @@ def _factor_near(bordered, lam, factorization):
         return factorize(bordered.at(value), method, bordered.bordered)
     except ModelError:
         return factorize(bordered.at(value * (1.0 + 1e-13) + 1e-300), method, bordered.bordered)
-
-
-def partners(values, left_values):
-    """Per right eigenvalue the index of its left one, -1 where none is: an assignment (nearest in all), kept where
-    it is unambiguous: the left eigenvalue nearer than half the right one's distance to the others (or _MATCH)."""
-    rows, columns = scipy.optimize.linear_sum_assignment(np.abs(values[:, None] - left_values[None, :]))
-    distance = np.abs(values[:, None] - values[None, :])
-    np.fill_diagonal(distance, np.inf)
-    allowed = np.maximum(_MATCH * np.abs(values), 0.5 * distance.min(axis=1, initial=np.inf))
-    partner = np.full(len(values), -1)
-    good = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
-    partner[rows[good]] = columns[good]
-    return partner
 
 
 def _symmetric(pencil):

@@ -290,7 +290,7 @@ class SparseBackend:
         matrices = []
         for (kind, _), numbers in groups.items():
             if what == ITEM.MassMatrix and kind in _POINT_MASSES:
-                computed = [(number, _point_mass(self.model.object(number), number)()) for number in numbers]
+                computed = [(number, self._compute(number, what)()) for number in numbers]
             else:
                 try:
                     computed = list(zip(numbers, self.model.compute_items(numbers, what)))
