@@ -23,11 +23,12 @@ benchmarks/frequency_response.py (0.5-2 kg, 5-20 kN/m, 3 collocated PD controlle
 controllers non-collocated (each pushes the mass before the one it senses: non-symmetric K and D), the flexible
 arm of examples/flexible_arm.py (ANCF with its hub constraint and PD torque), a cube of masses and springs.
 Every case runs in a fresh subprocess with OPENBLAS_NUM_THREADS=1; peak memory is the process's peak resident
-set (ru_maxrss), reset between phases through /proc/self/clear_refs. Times are noisy on a shared 2-core
-machine: the ratios are of one run. Run: python benchmarks/modal_scaling.py [--quick].
+set (ru_maxrss), reset between phases through /proc/self/clear_refs; each phase starts after a full garbage
+collection. Times are noisy on a shared 2-core machine: the ratios are of one run. Run: python benchmarks/modal_scaling.py [--quick].
 """
 
 import argparse
+import gc
 import json
 import os
 import subprocess
@@ -166,13 +167,21 @@ def compute_item_seconds(mbs):
                     calls.append((index, what))
             except (exu.ExudynValueError, exu.InternalError):
                 pass
-    start = time.perf_counter()
+    start = _collected_start()
     for index, what in calls:
         mbs.ComputeItem(index, what)
     return time.perf_counter() - start, len(calls)
 
 
 # --- the child: one case in a fresh process -----------------------------------------------------------------------------
+
+
+def _collected_start():
+    """The timer's start of a phase, after a full collection: the collector's debt of the imports and the model
+    build (after the 2000-mass chain's, a 45 ms collection of 94 000 objects) is paid before the phase, not by
+    whichever phase allocates next (timeit, for the same reason, turns the collector off)."""
+    gc.collect()
+    return time.perf_counter()
 
 
 def _peak_mb():
@@ -199,7 +208,7 @@ def limit(lin, n_modes):
 
     M, D, K, G = (scipy.sparse.csc_array(A) for A in (lin.M, lin.D, lin.K, lin.constraint_jacobian))
     m = G.shape[0]
-    start = time.perf_counter()
+    start = _collected_start()
     if m:
         scale = scipy.sparse.linalg.norm(K, 1) / scipy.sparse.linalg.norm(G, 1)
         zero = scipy.sparse.csc_array((m, m))
@@ -249,7 +258,7 @@ def _solve(lin, n_modes, factorization):
 
     arnoldi.ShiftInvert.__call__, arnoldi.factorize = counted_apply, timed_factorize
     try:
-        start = time.perf_counter()
+        start = _collected_start()
         result = exumodal.solve_modes(lin, n_modes=n_modes, factorization=factorization)
         counts["seconds"] = time.perf_counter() - start
     finally:
@@ -281,18 +290,18 @@ def run_case(case, output):
     _build(mbs, model, size)
     report(phase="build", seconds=time.perf_counter() - start, coordinates=mbs.systemData.ODE2Size(), reset=_reset_peak())
     if case["kind"] == "exudyn":
-        start = time.perf_counter()
+        start = _collected_start()
         values, _ = mbs.ComputeODE2Eigenvalues(computeComplexEigenvalues=True, useAbsoluteValues=False)
         seconds = time.perf_counter() - start
         upper = values[values.imag >= 0]
         report(phase="exudyn", seconds=seconds, peak_mb=_peak_mb(), eigenvalues=_pairs(upper[np.argsort(np.abs(upper))][:n_modes]))
         return
-    start = time.perf_counter()
+    start = _collected_start()
     direct = direct_matrices(model, size)
     assembly = time.perf_counter() - start
     item_seconds, item_calls = compute_item_seconds(mbs)
     _reset_peak()
-    start = time.perf_counter()
+    start = _collected_start()
     lin = exumodal.linearize(mbs, sparse=True)
     report(phase="linearize", seconds=time.perf_counter() - start, peak_mb=_peak_mb(), coordinates=lin.size,
            constraints=lin.constraint_jacobian.shape[0], compute_item=item_seconds, compute_item_calls=item_calls,

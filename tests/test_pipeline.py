@@ -24,6 +24,7 @@ from pathlib import Path
 import exudyn as exu
 import numpy as np
 import pytest
+import threadpoolctl
 from numpy.testing import assert_allclose
 
 import exumodal
@@ -101,6 +102,28 @@ def test_modal_analysis_passes_its_solve_options(mbs):
     result = exumodal.modal_analysis(mbs, 3, sparse=True, solve_options=dict(solver="arnoldi", threads=1))
     assert result.solver == "arnoldi" and result.band is not None
     assert_allclose(result.eigenvalues, _chain_reference(20.0), rtol=1e-10)
+
+
+def _blas_threads_seen():
+    return {library["internal_api"]: library["num_threads"] for library in threadpoolctl.threadpool_info() if library["user_api"] == "blas"}
+
+
+def test_solve_modes_holds_blas_to_its_threads_and_then_lets_go(monkeypatch):
+    """threads=1 holds every BLAS library to one thread during the solve (each call: the second finds the
+    libraries cached), and they are as they were afterwards; threads=None leaves them alone."""
+    import exumodal.eigen as eigen
+
+    seen, solve = [], eigen._solve
+    monkeypatch.setattr(eigen, "_solve", lambda *args: (seen.append(_blas_threads_seen()), solve(*args))[1])
+    lin = exumodal.LinearizedSystem(M=[[1.0]], D=[[12.0]], K=[[144.0]])
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads_seen()
+        assert before and set(before.values()) == {2}
+        exumodal.solve_modes(lin)
+        exumodal.solve_modes(lin, threads=1)
+        exumodal.solve_modes(lin, threads=None)
+        assert _blas_threads_seen() == before
+    assert seen == [{api: 1 for api in before}] * 2 + [before]
 
 
 def test_a_sweep_passes_its_options_to_every_point():

@@ -10,9 +10,13 @@ Two solvers behind one :func:`solve_modes`, their eigenpairs judged alike
   SLEPc where slepc4py is installed.
 """
 
+import contextlib
+import functools
+import sys
 import warnings
 
 import numpy as np
+import threadpoolctl
 
 from ..checks import positive_integer, real_number
 from ..errors import AccuracyWarning, InputTypeError, ModelError, ParameterError
@@ -199,11 +203,24 @@ def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto
             f"solve_modes: the {solver} solver finds some modes: pass n_modes= (all modes of {lin.size} coordinates "
             "are a dense problem: solver='dense', lin.to_dense())"
         )
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=threads):
+    with _blas_threads(threads):
         # ARPACK needs k < 2n - 1: a small system is solved dense whatever was asked
         return _solve(lin, n_modes, sigma, which, "dense" if lin.size < SMALL else solver, factorization)
+
+
+@functools.lru_cache(maxsize=1)
+def _blas_controller(modules_imported):
+    """threadpoolctl's controller of the BLAS libraries loaded when ``modules_imported`` modules were: finding them
+    takes 1.5 ms (a third of a one-mass solve's time), so they are found again only after an import, which may
+    bring one (pypardiso's MKL)."""
+    return threadpoolctl.ThreadpoolController()
+
+
+def _blas_threads(threads):
+    """A context that holds the BLAS libraries to ``threads`` threads (None: leaves them as they are)."""
+    if threads is None:
+        return contextlib.nullcontext()
+    return _blas_controller(len(sys.modules)).limit(limits=threads)
 
 
 def _eigenpairs(lin, n_modes, sigma, which, solver, factorization):

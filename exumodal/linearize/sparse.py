@@ -84,12 +84,30 @@ def _sparse(rows, columns, values, shape):
     return scipy.sparse.csr_array((values, (rows.astype(int), columns.astype(int))), shape=shape)
 
 
-def _coupled(number, ltg, local):
-    """(number, the global coordinates the local matrix couples, the matrix in them), for matrices above ``_CUT_ABOVE``."""
-    if len(ltg) <= _CUT_ABOVE:
-        return number, ltg, local
-    used = np.flatnonzero(local.any(axis=0) | local.any(axis=1))
-    return number, ltg[used], local[np.ix_(used, used)]
+class _Group(NamedTuple):
+    """The local matrices of objects of one type and size: their numbers (g), global coordinates (g x s), matrices
+    (g x s x s)."""
+
+    numbers: np.ndarray
+    ltgs: np.ndarray
+    matrices: np.ndarray
+
+    def of(self, numbers):
+        """The group's objects among ``numbers``."""
+        keep = np.isin(self.numbers, list(numbers))
+        return _Group(self.numbers[keep], self.ltgs[keep], self.matrices[keep])
+
+
+def _coupled(group):
+    """``group`` as groups of the coordinates each matrix couples (a row or column not all zero), one per object above
+    ``_CUT_ABOVE`` coordinates."""
+    if group.ltgs.shape[1] <= _CUT_ABOVE:
+        return [group]
+    cut = []
+    for number, ltg, local in zip(*group):
+        used = np.flatnonzero(local.any(axis=0) | local.any(axis=1))
+        cut.append(_Group(np.array([number]), ltg[None, used], local[None][:, used[:, None], used]))
+    return cut
 
 
 def _colouring(column_sets):
@@ -275,10 +293,10 @@ class SparseBackend:
         return lambda: self.model.compute_item(number, what)
 
     def _local_matrices(self, what):
-        """(object number, global coordinates, ``what`` matrix in them) of every object with coordinates that offers ``what``.
+        """:class:`_Group` of the objects with coordinates that offer ``what``, by object type and size, with their
+        ``what`` matrices (:meth:`ExudynModel.compute_items`: one array per group).
 
-        Computed by object type and size, one array per group (:meth:`ExudynModel.compute_items`). Each
-        matrix is cut to the coordinates it couples (a row or column not all zero): an object on one
+        Each matrix of a large object is cut to the coordinates it couples (:func:`_coupled`): an object on one
         coordinate of a large node (a spring on one joint of a kinematic tree's ``NodeGenericODE2``) has the
         whole node's coordinates, and its n x n matrix would otherwise be scattered (and kept) whole.
         """
@@ -288,44 +306,44 @@ class SparseBackend:
             if key in offers and len(ltg):
                 groups[self.model.object_types[number], len(ltg)].append(number)
         matrices = []
-        for (kind, _), numbers in groups.items():
+        for (kind, size), numbers in groups.items():
             if what == ITEM.MassMatrix and kind in _POINT_MASSES:
-                computed = [(number, self._compute(number, what)()) for number in numbers]
+                computed = numbers, np.array([self._compute(number, what)() for number in numbers])
             else:
                 try:
-                    computed = list(zip(numbers, self.model.compute_items(numbers, what)))
+                    computed = numbers, self.model.compute_items(numbers, what)
                 except ValueError:
                     computed = self._analytic(numbers, what)
-            matrices += [_coupled(number, self._objects[number][1], local) for number, local in computed]
+            numbers, local = computed
+            if len(numbers):
+                ltgs = np.array([self._objects[number][1] for number in numbers], dtype=int)
+                matrices += _coupled(_Group(np.array(numbers), ltgs, local.reshape(len(numbers), size, size)))
         return matrices
 
     def _analytic(self, numbers, what):
-        """(number, ``what``) of the objects among ``numbers`` where it is analytic at this state; the others no longer
+        """The objects among ``numbers`` where ``what`` is analytic at this state and their ``what``; the others no longer
         offer it (a connector on a marker without its Jacobian's derivative, e.g. on a reduced flexible body's mesh
         nodes: its LHS is differentiated instead, as Exudyn's system Jacobian does)."""
-        computed = []
+        analytic, matrices = [], []
         for number in numbers:
             try:
-                computed.append((number, self.model.compute_item(number, what)))
+                matrices.append(self.model.compute_item(number, what))
+                analytic.append(number)
             except ValueError:
                 if int(what) not in _DIFFERENTIATED:
                     raise
                 number, ltg, offers = self._objects[number]
                 self._objects[number] = (number, ltg, offers - {int(what)})
-        return computed
+        return analytic, np.array(matrices, dtype=float)
 
-    def _assembled(self, local_matrices):
-        """The sum of :meth:`_local_matrices` (or a selection of them), n x n; same-sized ones are scattered at once."""
-        by_size = defaultdict(list)
-        for _, ltg, local in local_matrices:
-            by_size[len(ltg)].append((ltg, local))
+    def _assembled(self, groups):
+        """The sum of the matrices of :meth:`_local_matrices` (or of a selection of them), n x n."""
         rows, columns, values = [], [], []
-        for size, group in by_size.items():
-            ltgs = np.array([ltg for ltg, _ in group], dtype=int)
-            shape = (len(group), size, size)
-            rows.append(np.broadcast_to(ltgs[:, :, None], shape).ravel())
-            columns.append(np.broadcast_to(ltgs[:, None, :], shape).ravel())
-            values.append(np.array([local for _, local in group], dtype=float).reshape(shape).ravel())
+        for group in groups:
+            shape = group.matrices.shape
+            rows.append(np.broadcast_to(group.ltgs[:, :, None], shape).ravel())
+            columns.append(np.broadcast_to(group.ltgs[:, None, :], shape).ravel())
+            values.append(group.matrices.ravel())
         return _sparse(rows, columns, values, (self.n, self.n))
 
     def _items(self, what, keep=lambda number, ltg, offers: True):
@@ -385,7 +403,7 @@ class SparseBackend:
         shape = (self.n, self.n)
         controllers = self.model.info.controller_objects
         (K, K_controllers), (D, D_controllers) = (
-            (self._assembled(local), self._assembled([entry for entry in local if entry[0] in controllers]))
+            (self._assembled(local), self._assembled([group.of(controllers) for group in local]))
             for local in (self._local_matrices(what) for what in (ITEM.JacobianODE2, ITEM.JacobianODE2_t))
         )
         # objects without analytic Jacobians: their LHS differentiated here (Exudyn's own system Jacobian does that);
