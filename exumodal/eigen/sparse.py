@@ -373,7 +373,7 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     left = right.conj() if symmetric else _left_vectors(bordered, factorization, eigenvalues, right)
     eigenvalues, right, left, errors = _refined(bordered, factor, eigenvalues, right, left, symmetric)
     del factor, right_T  # the polishing makes LUs of its own: not two at once (a 27 000-mass cube: 1.08 -> 0.85 GB)
-    eigenvalues, right, left = _polished(bordered, factorization, eigenvalues, right, left, errors)
+    eigenvalues, right, left = _polished(bordered, factorization, eigenvalues, right, left, errors, symmetric)
     far = radius - np.abs(eigenvalues - sigma)
 
     band = Band(
@@ -451,10 +451,11 @@ def _refined(bordered, factor, lam, X, Y, symmetric=False):
     return lam, X, Y, errors
 
 
-def _polished(bordered, factorization, lam, X, Y, errors):
+def _polished(bordered, factorization, lam, X, Y, errors, symmetric=False):
     """Modes whose backward error is above :data:`_POLISHED` after refinement: inverse iteration with their own LU of
     P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with P(sigma)'s condition),
-    up to :data:`_POLISH_STEPS` steps per LU, each kept where it lowers the backward error; a mode still above gets
+    up to :data:`_POLISH_STEPS` steps per LU (the left vector y = conj(x) where the pencil is ``symmetric``, otherwise
+    its own step with the transposed LU), each kept where it lowers the backward error; a mode still above gets
     a new LU at its improved eigenvalue, up to :data:`_POLISH_FACTORIZATIONS` in all. A mode that moved beyond
     :func:`_reach` of its estimate onto another mode's eigenvalue (a poor estimate drawn to a neighbour) is a copy,
     not an eigenvalue found: it keeps its estimate, and its backward error says so."""
@@ -468,13 +469,16 @@ def _polished(bordered, factorization, lam, X, Y, errors):
             except ModelError:  # lambda_j is exactly an eigenvalue: nothing to improve
                 break
             derivative = 2.0 * lam[j] * pencil.M + pencil.D
-            adjoint_derivative = derivative.T.conj()
+            adjoint_derivative = None if symmetric else derivative.T.conj()
             x, y = X[:, j], Y[:, j]
             for _ in range(_POLISH_STEPS):
                 x = factor.solve(derivative @ x)
-                # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
-                y = np.conj(factor.solve(np.conj(adjoint_derivative @ y), transpose=True))
-                x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
+                x = x / np.linalg.norm(x)
+                if symmetric:
+                    y = x.conj()
+                else:  # P(lambda)^H y = P'(lambda)^H y_old  <=>  P(lambda)^T conj(y) = conj(...)
+                    y = np.conj(factor.solve(np.conj(adjoint_derivative @ y), transpose=True))
+                    y = y / np.linalg.norm(y)
                 value = _rayleigh(pencil, lam[j : j + 1], x[:, None], y[:, None])
                 error = pencil.backward_errors(value, x[:, None])[0]
                 if error < errors[j]:
