@@ -9,6 +9,7 @@ system's state afterwards.
 """
 
 import copy
+import math
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cached_property
@@ -86,11 +87,11 @@ def assemble(mbs, owner="linearize"):
 
 def _labels(ltg_of, count):
     """The CoordinateLabel of each global index, in global order, from each node's local-to-global map."""
-    labels = {}
+    labels = [None] * count
     for node, ltg in enumerate(ltg_of):
-        for local, index in enumerate(ltg):
-            labels[int(index)] = CoordinateLabel(node, local)
-    return tuple(labels[i] for i in range(count))
+        for local, index in enumerate(np.asarray(ltg, dtype=int).tolist()):
+            labels[index] = CoordinateLabel(node, local)
+    return tuple(labels)
 
 
 def _coordinate_kind(mbs, label):
@@ -181,16 +182,15 @@ def quiet_settings(start_time=0.0, sparse=False):
 def _length_scale(mbs, node_types):
     """The model's size [m]: the largest distance of a node from the origin in the reference configuration (1 if all
     are there); ``node_types``: each node's type."""
-    size, without_position = 0.0, set()
+    positions, without_position = [], set()
     for node, node_type in enumerate(node_types):
         if node_type in without_position:
             continue
         try:
-            position = mbs.GetNodeOutput(node, exu.OutputVariableType.Position, REFERENCE)
+            positions.append(mbs.GetNodeOutput(node, exu.OutputVariableType.Position, REFERENCE))
         except Exception:  # nodes without a position (generic, data, 1-D nodes) have no size: neither has their type
             without_position.add(node_type)
-            continue
-        size = max(size, float(np.linalg.norm(position)))
+    size = max((math.hypot(*position) for position in positions), default=0.0)
     return size if size > 0 else 1.0
 
 
