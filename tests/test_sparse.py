@@ -574,6 +574,47 @@ def test_the_constraint_stiffness_is_the_derivative_of_the_constraint_forces(mbs
     assert_allclose(stiffness, np.array(columns).T, rtol=0, atol=1e-8)
 
 
+def _cube(side, stiffness=100.0, damping=0.5, kp=44.0, kd=4.8):
+    """M, D, K (dense) of a cube of side**3 unit masses joined by springs and dampers to their 6 neighbours, the face
+    z = 0 held to ground by the same, and collocated PD controllers on the 4 top corners (benchmarks/modal_scaling.py's
+    lattice): its symmetry makes eigenvalues repeated."""
+    grid = np.arange(side**3).reshape(side, side, side)
+    pairs = [(np.moveaxis(grid, axis, 0)[:-1].ravel(), np.moveaxis(grid, axis, 0)[1:].ravel()) for axis in range(3)]
+    laplacian = np.zeros((side**3, side**3))
+    for first, second in pairs:
+        np.add.at(laplacian, (first, first), 1.0), np.add.at(laplacian, (second, second), 1.0)
+        np.add.at(laplacian, (first, second), -1.0), np.add.at(laplacian, (second, first), -1.0)
+    laplacian[grid[:, :, 0].ravel(), grid[:, :, 0].ravel()] += 1.0
+    corners = np.zeros(side**3)
+    corners[grid[[0, 0, -1, -1], [0, -1, 0, -1], -1]] = 1.0
+    return np.eye(side**3), damping * laplacian + kd * np.diag(corners), stiffness * laplacian + kp * np.diag(corners)
+
+
+def test_modes_found_beyond_those_asked_for_are_polished_only_where_that_could_change_the_result(monkeypatch):
+    """A cube of 512 masses, 20 modes: ARPACK's band ends inside a repeated eigenvalue (|lambda| = 11.3) whose two
+    copies, modes 22 and 23 of those found, the LU of P(0) refines to only 1e-10. Their error bounds (1e-9 of |lambda|)
+    already settle that they are neither zero nor real and lie behind mode 20: they get no LUs of their own (with
+    every mode polished, as _DECIDED = 0 makes it, they took two). The 20 modes are numpy's of the state matrix, to
+    backward errors of 1e-14, and the band counts the eigenvalues in its disk."""
+    import exumodal.eigen.sparse as arnoldi
+
+    M, D, K = _cube(8)
+    lin = exumodal.LinearizedSystem(M=scipy.sparse.csr_array(M), D=scipy.sparse.csr_array(D), K=scipy.sparse.csr_array(K))
+    factorize, factorizations = arnoldi.factorize, []
+    monkeypatch.setattr(arnoldi, "factorize", lambda *args: factorizations.append(args) or factorize(*args))
+    result = exumodal.solve_modes(lin, n_modes=20)
+    assert len(factorizations) == 1
+    every = companion_eigenvalues(M, D, K)
+    upper = every[every.imag > 0]
+    assert_allclose(result.eigenvalues, upper[np.argsort(np.abs(upper))][:20], rtol=1e-10)
+    assert result.backward_errors.max() <= 1e-14
+    assert result.band.count == np.count_nonzero(np.abs(every) < result.band.radius)
+    monkeypatch.setattr(arnoldi, "_DECIDED", 0.0)
+    factorizations.clear()
+    assert_allclose(exumodal.solve_modes(lin, n_modes=20).eigenvalues, result.eigenvalues, rtol=1e-13)
+    assert len(factorizations) == 3
+
+
 def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
     """Undamped diagonal M = I, K = diag(1, 4, 9, ...): eigenvalues +-i j. A poor estimate 2.3i (its vector mostly
     the mode at 2i) polishes by inverse iteration to 2i, the eigenvalue of the mode beside it: that is a copy, not a

@@ -26,7 +26,7 @@ from ..results import ModalResult
 from ..whirl import circular_basis, whirl
 from .dense import constraint_basis, dense_eigenpairs
 from .factorization import METHODS
-from .pencil import classified, normalized, orthogonalize_repeated
+from .pencil import classified, normalized, order_key, orthogonalize_repeated
 from .sparse import RIGID_ADVICE, SMALL, arnoldi_eigenpairs, constraint_residuals
 
 # a mode with a larger backward error is reported with an AccuracyWarning
@@ -107,17 +107,10 @@ def check_solve_options(owner, options):
     return dict(options)
 
 
-def _distance(eigenvalues, sigma, which):
-    """The order key of ``which``: |lambda| (smallest), or the distance of the mode's pair to sigma (nearest)."""
-    if which == "smallest":
-        return np.abs(eigenvalues)
-    return np.minimum(np.abs(eigenvalues - sigma), np.abs(eigenvalues.conj() - sigma))
-
-
 def _verified(center, radius, eigenvalues, sigma, which):
     """Which modes lie where a band about ``center`` of ``radius`` verified every eigenvalue, in the order of ``which``:
     |lambda| < radius - |center| for "smallest", within the disk for "nearest"."""
-    return _distance(eigenvalues, sigma, which) < radius - (abs(center) if which == "smallest" else 0.0)
+    return order_key(eigenvalues, sigma, which) < radius - (abs(center) if which == "smallest" else 0.0)
 
 
 def solve_modes(lin, n_modes=None, *, sigma=None, which="smallest", solver="auto", factorization="superlu", threads=1):
@@ -268,7 +261,7 @@ def _below_unresolved(modes, band, n_modes, sigma, which):
 def _chosen(modes, band, n_modes, sigma, which):
     """The indices of the modes to report (the ``n_modes`` first of ``which``), sorted by natural frequency."""
     values = modes.eigenvalues
-    order = np.lexsort((values.real, _distance(values, sigma, which)))
+    order = np.lexsort((values.real, order_key(values, sigma, which)))
     if n_modes is not None:
         if n_modes > len(values):
             raise ParameterError(f"solve_modes: n_modes={n_modes} exceeds the {len(values)} modes of this system")

@@ -50,6 +50,22 @@ def norm_2(A):
     return float(estimate)
 
 
+def order_key(eigenvalues, sigma, which):
+    """The order of the modes ``which`` asks for: |lambda| ("smallest"), or the distance of the mode's pair to sigma
+    ("nearest")."""
+    if which == "smallest":
+        return np.abs(eigenvalues)
+    return np.minimum(np.abs(eigenvalues - sigma), np.abs(eigenvalues.conj() - sigma))
+
+
+def first_order_bounds(conditions, errors, floor=_EPS):
+    """The first-order error bound of each eigenvalue [1/s]: its absolute condition number times its backward error
+    (or ``floor`` where that is larger), widened by :data:`_BOUND_SAFETY`; infinite where the product is undefined
+    (a defective eigenvalue computed exactly: inf * 0)."""
+    with np.errstate(invalid="ignore"):
+        return np.nan_to_num(_BOUND_SAFETY * conditions * np.maximum(errors, floor), nan=np.inf)
+
+
 class Pencil:
     """M, D, K of one quadratic eigenproblem (dense or sparse) with their 2-norms, for backward errors and condition numbers."""
 
@@ -206,9 +222,7 @@ def classified(pairs, uncertainty):
     pencil, eigenvalues, right, left = pairs.pencil, pairs.eigenvalues, pairs.right, pairs.left
     conditions = pencil.absolute_conditions(eigenvalues, right, left)
     errors = pencil.backward_errors(eigenvalues, right)
-    with np.errstate(invalid="ignore"):  # inf * 0 where a defective eigenvalue is computed exactly
-        first_order = np.nan_to_num(_BOUND_SAFETY * conditions * np.maximum(errors, max(_EPS, uncertainty)), nan=np.inf)
-    bounds = _error_bounds(eigenvalues, first_order, pairs.far)
+    bounds = _error_bounds(eigenvalues, first_order_bounds(conditions, errors, max(_EPS, uncertainty)), pairs.far)
     zero = (np.abs(eigenvalues.real) <= bounds) & (np.abs(eigenvalues.imag) <= bounds)
     real = zero | (np.abs(eigenvalues.imag) <= bounds)
     keep = real | (eigenvalues.imag > 0)

@@ -47,7 +47,7 @@ from ..errors import ModelError
 from ..numerics import random_generator
 from ..results import Band
 from .factorization import factorize
-from .pencil import Eigenpairs, Pencil, norm_2
+from .pencil import Eigenpairs, Pencil, first_order_bounds, norm_2, order_key
 
 # |nu| below this fraction of the largest is an infinite eigenvalue (nu = 0 in exact arithmetic)
 _INFINITE = 1e3 * np.finfo(float).eps
@@ -86,6 +86,9 @@ _POLISHED = 1e-14
 # estimate of a 12 003-coordinate arm's fourth mode, 90 1/s from its eigenvalue, needed four: after two it stood
 # 30 1/s off with a backward error of 3e-11, after four at 7e-18)
 _POLISH_STEPS, _POLISH_FACTORIZATIONS = 4, 4
+# a mode found beyond those asked for by more than this (relative), with an error bound below this of |lambda| and of
+# |Im lambda|, is not polished: it only marks the band's edge, and what is judged of it cannot change
+_DECIDED = 1e-6
 # a polished eigenvalue this close (relative) to another mode's is its copy
 _COPY = 1e-8
 # ... and one this close (relative) with an eigenvector this parallel (1 - |cos|): a poor Arnoldi estimate polished
@@ -373,7 +376,8 @@ def arnoldi_eigenpairs(lin, n_modes, sigma, which, factorization):
     left = right.conj() if symmetric else _left_vectors(bordered, factorization, eigenvalues, right)
     eigenvalues, right, left, errors = _refined(bordered, factor, eigenvalues, right, left, symmetric)
     del factor, right_T  # the polishing makes LUs of its own: not two at once (a 27 000-mass cube: 1.08 -> 0.85 GB)
-    eigenvalues, right, left = _polished(bordered, factorization, eigenvalues, right, left, errors, symmetric)
+    settled = _settled_edge(bordered.pencil, eigenvalues, right, left, errors, n_modes, sigma, which)
+    eigenvalues, right, left = _polished(bordered, factorization, eigenvalues, right, left, errors, symmetric, settled)
     far = radius - np.abs(eigenvalues - sigma)
 
     band = Band(
@@ -451,8 +455,22 @@ def _refined(bordered, factor, lam, X, Y, symmetric=False):
     return lam, X, Y, errors
 
 
-def _polished(bordered, factorization, lam, X, Y, errors, symmetric=False):
-    """Modes whose backward error is above :data:`_POLISHED` after refinement: inverse iteration with their own LU of
+def _settled_edge(pencil, lam, X, Y, errors, n_modes, sigma, which):
+    """A mask of the modes found beyond the ``n_modes`` asked for (in the order of ``which``, by more than
+    :data:`_DECIDED` of the last one's distance) whose first-order error bound is below :data:`_DECIDED` of |lambda|
+    and of |Im lambda|: they are not reported, and polishing them changes neither their kinds (zero, real) nor their
+    places behind the modes asked for. A band ends where ARPACK's last Ritz values fall: a 97 336-mass cube's ended
+    inside a repeated eigenvalue, whose copies took two complex LUs to polish, each as long as the whole limit."""
+    key = order_key(lam, sigma, which)
+    beyond = key > (1.0 + _DECIDED) * np.sort(key)[min(n_modes, len(key)) - 1]
+    bounds = first_order_bounds(pencil.absolute_conditions(lam, X, Y), errors)
+    scale = np.where(lam.imag != 0, np.minimum(np.abs(lam), np.abs(lam.imag)), np.abs(lam))
+    return beyond & (bounds < _DECIDED * scale)
+
+
+def _polished(bordered, factorization, lam, X, Y, errors, symmetric=False, settled=None):
+    """Modes whose backward error is above :data:`_POLISHED` after refinement (but those ``settled``, a mask):
+    inverse iteration with their own LU of
     P(lambda) (shift-invert's accuracy falls with the distance of lambda from sigma and with P(sigma)'s condition),
     up to :data:`_POLISH_STEPS` steps per LU (the left vector y = conj(x) where the pencil is ``symmetric``, otherwise
     its own step with the transposed LU), each kept where it lowers the backward error; a mode still above gets
@@ -461,7 +479,7 @@ def _polished(bordered, factorization, lam, X, Y, errors, symmetric=False):
     not an eigenvalue found: it keeps its estimate, and its backward error says so."""
     pencil = bordered.pencil
     start, reach, before = lam.copy(), _reach(lam), {}
-    for j in np.flatnonzero(errors > _POLISHED):
+    for j in np.flatnonzero((errors > _POLISHED) & (True if settled is None else ~settled)):
         before[j] = (lam[j], X[:, j].copy(), Y[:, j].copy(), errors[j])
         for _ in range(_POLISH_FACTORIZATIONS):
             try:
