@@ -592,8 +592,8 @@ def _cube(side, stiffness=100.0, damping=0.5, kp=44.0, kd=4.8):
 
 def test_modes_found_beyond_those_asked_for_are_polished_only_where_that_could_change_the_result(monkeypatch):
     """A cube of 512 masses, 20 modes: ARPACK's band ends inside a repeated eigenvalue (|lambda| = 11.3) whose two
-    copies, modes 22 and 23 of those found, the LU of P(0) refines to only 1e-10. Their error bounds (1e-9 of |lambda|)
-    already settle that they are neither zero nor real and lie behind mode 20: they get no LUs of their own (with
+    copies, modes 22 and 23 of those found, the LU of P(0) refines only to backward errors of 1e-10 and 4e-14. Their
+    error bounds (6e-9 and 2e-12 of |lambda|) already settle that they are neither zero nor real and lie behind mode 20: they get no LUs of their own (with
     every mode polished, as _DECIDED = 0 makes it, they took two). The 20 modes are numpy's of the state matrix, to
     backward errors of 1e-14, and the band counts the eigenvalues in its disk."""
     import exumodal.eigen.sparse as arnoldi

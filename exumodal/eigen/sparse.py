@@ -461,8 +461,10 @@ def _settled_edge(pencil, lam, X, Y, errors, n_modes, sigma, which):
     and of |Im lambda|: they are not reported, and polishing them changes neither their kinds (zero, real) nor their
     places behind the modes asked for. A band ends where ARPACK's last Ritz values fall: a 97 336-mass cube's ended
     inside a repeated eigenvalue, whose copies took two complex LUs to polish, each as long as the whole limit."""
+    if n_modes >= len(lam):
+        return np.zeros(len(lam), dtype=bool)
     key = order_key(lam, sigma, which)
-    beyond = key > (1.0 + _DECIDED) * np.sort(key)[min(n_modes, len(key)) - 1]
+    beyond = key > (1.0 + _DECIDED) * np.sort(key)[n_modes - 1]
     bounds = first_order_bounds(pencil.absolute_conditions(lam, X, Y), errors)
     scale = np.where(lam.imag != 0, np.minimum(np.abs(lam), np.abs(lam.imag)), np.abs(lam))
     return beyond & (bounds < _DECIDED * scale)
@@ -479,7 +481,10 @@ def _polished(bordered, factorization, lam, X, Y, errors, symmetric=False, settl
     not an eigenvalue found: it keeps its estimate, and its backward error says so."""
     pencil = bordered.pencil
     start, reach, before = lam.copy(), _reach(lam), {}
-    for j in np.flatnonzero((errors > _POLISHED) & (True if settled is None else ~settled)):
+    todo = errors > _POLISHED
+    if settled is not None:
+        todo &= ~settled
+    for j in np.flatnonzero(todo):
         before[j] = (lam[j], X[:, j].copy(), Y[:, j].copy(), errors[j])
         for _ in range(_POLISH_FACTORIZATIONS):
             try:
