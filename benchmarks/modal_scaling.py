@@ -238,10 +238,11 @@ def limit(lin, n_modes):
 def _solve(lin, n_modes, factorization):
     """solve_modes with its operator applications and factorizations counted; the result and the counts."""
     import exumodal
+    import exumodal.eigen.factorization as lu
     import exumodal.eigen.sparse as arnoldi
 
     counts = dict(applications=0, factorizations=0, lu=0.0)
-    apply, factorize = arnoldi.ShiftInvert.__call__, arnoldi.factorize
+    apply, factorize = arnoldi.ShiftInvert.__call__, lu.factorize
 
     def counted_apply(self, z):
         counts["applications"] += 1
@@ -256,13 +257,13 @@ def _solve(lin, n_modes, factorization):
         counts.setdefault("fill", factor.fill)
         return factor
 
-    arnoldi.ShiftInvert.__call__, arnoldi.factorize = counted_apply, timed_factorize
+    arnoldi.ShiftInvert.__call__, lu.factorize = counted_apply, timed_factorize
     try:
         start = _collected_start()
         result = exumodal.solve_modes(lin, n_modes=n_modes, factorization=factorization)
         counts["seconds"] = time.perf_counter() - start
     finally:
-        arnoldi.ShiftInvert.__call__, arnoldi.factorize = apply, factorize
+        arnoldi.ShiftInvert.__call__, lu.factorize = apply, factorize
     return result, counts
 
 

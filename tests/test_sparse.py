@@ -596,12 +596,13 @@ def test_modes_found_beyond_those_asked_for_are_polished_only_where_that_could_c
     error bounds (6e-9 and 2e-12 of |lambda|) already settle that they are neither zero nor real and lie behind mode 20: they get no LUs of their own (with
     every mode polished, as _DECIDED = 0 makes it, they took two). The 20 modes are numpy's of the state matrix, to
     backward errors of 1e-14, and the band counts the eigenvalues in its disk."""
-    import exumodal.eigen.sparse as arnoldi
+    import exumodal.eigen.factorization as lu
+    import exumodal.eigen.refinement as refinement
 
     M, D, K = _cube(8)
     lin = exumodal.LinearizedSystem(M=scipy.sparse.csr_array(M), D=scipy.sparse.csr_array(D), K=scipy.sparse.csr_array(K))
-    factorize, factorizations = arnoldi.factorize, []
-    monkeypatch.setattr(arnoldi, "factorize", lambda *args: factorizations.append(args) or factorize(*args))
+    factorize, factorizations = lu.factorize, []
+    monkeypatch.setattr(lu, "factorize", lambda *args: factorizations.append(args) or factorize(*args))
     result = exumodal.solve_modes(lin, n_modes=20)
     assert len(factorizations) == 1
     every = companion_eigenvalues(M, D, K)
@@ -609,7 +610,7 @@ def test_modes_found_beyond_those_asked_for_are_polished_only_where_that_could_c
     assert_allclose(result.eigenvalues, upper[np.argsort(np.abs(upper))][:20], rtol=1e-10)
     assert result.backward_errors.max() <= 1e-14
     assert result.band.count == np.count_nonzero(np.abs(every) < result.band.radius)
-    monkeypatch.setattr(arnoldi, "_DECIDED", 0.0)
+    monkeypatch.setattr(refinement, "_DECIDED", 0.0)
     factorizations.clear()
     assert_allclose(exumodal.solve_modes(lin, n_modes=20).eigenvalues, result.eigenvalues, rtol=1e-13)
     assert len(factorizations) == 3
@@ -622,7 +623,7 @@ def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
     from types import SimpleNamespace
 
     from exumodal.eigen.pencil import Pencil
-    from exumodal.eigen.sparse import _polished
+    from exumodal.eigen.refinement import polished
 
     n = 30
     M, D, K = scipy.sparse.eye_array(n, format="csr"), scipy.sparse.csr_array((n, n)), scipy.sparse.diags_array(np.arange(1.0, n + 1) ** 2, format="csr")
@@ -632,8 +633,8 @@ def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
     X[0, 0], X[1, 1], X[1, 2], X[2, 2] = 1.0, 1.0, 1.0, 0.3
     errors = bordered.pencil.backward_errors(lam, X)
     assert errors[:2].max() < 1e-15 < 1e-3 < errors[2]
-    polished, _, _ = _polished(bordered, "superlu", lam.copy(), X.copy(), X.conj(), errors)
-    assert_allclose(polished, lam, rtol=0, atol=1e-15)
+    values, _, _ = polished(bordered, "superlu", lam.copy(), X.copy(), X.conj(), errors)
+    assert_allclose(values, lam, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize(
@@ -648,8 +649,8 @@ def test_polishing_does_not_turn_a_poor_estimate_into_a_copy_of_another_mode():
     ids=["near-same-shape", "near-other-shape", "far-same-shape", "conjugate-pair", "same-eigenvalue"],
 )
 def test_a_copy_is_the_same_eigenvalue_or_a_near_one_with_the_same_shape(lam, vectors, expected):
-    """The copy rule of polishing (exumodal.eigen.sparse._copies) on hand-made modes: mode 1 against modes 0 and 2."""
-    from exumodal.eigen.sparse import _copies
+    """The copy rule of polishing (exumodal.eigen.refinement._copies) on hand-made modes: mode 1 against modes 0 and 2."""
+    from exumodal.eigen.refinement import _copies
 
     assert _copies(np.array(lam), np.array(vectors, dtype=complex).T, 1).tolist() == expected
 

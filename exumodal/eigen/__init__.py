@@ -7,7 +7,8 @@ Two solvers behind one :func:`solve_modes`, their eigenpairs judged alike
 - :mod:`.sparse`: the modes nearest a shift by shift-invert Arnoldi with one
   sparse LU (:mod:`.factorization`: SuperLU, or PARDISO from ``exumodal[fast]``),
   for ``scipy.sparse`` matrices; :mod:`.slepc` hands the same problem to
-  SLEPc where slepc4py is installed.
+  SLEPc where slepc4py is installed. Both refine their eigenpairs with
+  :mod:`.refinement` (left vectors, the LU of P(sigma), polishing).
 """
 
 import contextlib

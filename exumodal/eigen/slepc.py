@@ -34,7 +34,8 @@ import scipy.sparse
 from ..errors import ModelError, ParameterError
 from ..results import Band
 from .pencil import Eigenpairs
-from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _modes_inside, _refined
+from .refinement import refined
+from .sparse import RIGID_ADVICE, BorderedPencil, _check_columns, _modes_inside
 
 #: how to get slepc4py; named in the error when it cannot be imported
 INSTALL = (
@@ -66,6 +67,7 @@ def partners(values, left_values):
     good = np.abs(values[rows] - left_values[columns]) <= allowed[rows]
     partner[rows[good]] = columns[good]
     return partner
+
 
 def _slepc():
     """petsc4py's PETSc and slepc4py's SLEPc, initialized; an ImportError naming the install routes if missing."""
@@ -273,7 +275,7 @@ def slepc_eigenpairs(lin, n_modes, sigma, which):
         )
     left = left_vectors[:, partner].conj()
     inside = np.abs(values - sigma) <= radius
-    values, right, left, _ = _refined(bordered, _Factor(PETSc, solver), values[inside], right[:, inside], left[:, inside])
+    values, right, left, _ = refined(bordered, _Factor(PETSc, solver), values[inside], right[:, inside], left[:, inside])
     solver.destroy()
     far = radius - np.abs(values - sigma)
     band = Band(
